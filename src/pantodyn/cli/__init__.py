@@ -1,0 +1,78 @@
+"""The ``pantodyn`` command line.
+
+Conventions every command follows (keep them when adding one):
+
+- one module per command in this package, exposing a ``click`` command registered in
+  :data:`COMMANDS` below;
+- ``--json`` prints exactly one JSON object (or list) on stdout and nothing else;
+- ``--out DIR`` writes result files (NetCDF, PNG, JSON) atomically into DIR;
+- speeds at this surface are in km/h (what engineers type); everything inside is SI;
+- bad input raises :class:`pantodyn.errors.ParameterError`; :func:`main` turns it into one
+  line ``pantodyn: error: ...`` on stderr and exit code 2, with no traceback and no file
+  written (validate everything before computing or writing anything).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from pantodyn.errors import ParameterError
+
+#: Import path of every sub-command, "module:attribute" (imported lazily so that
+#: ``pantodyn --help`` stays fast and a heavy optional dependency only loads when used).
+COMMANDS = {
+    "rom": "pantodyn.cli.rom:rom",
+    "presets": "pantodyn.cli.presets:presets",
+    "demo": "pantodyn.cli.demo:demo",
+}
+
+
+class _LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in COMMANDS:
+            return None
+        import importlib
+
+        module, attr = COMMANDS[name].split(":")
+        return getattr(importlib.import_module(module), attr)
+
+    def resolve_command(self, ctx, args):
+        name = args[0] if args else None
+        if name is not None and not name.startswith("-") and name not in COMMANDS:
+            from pantodyn.errors import did_you_mean
+
+            raise click.UsageError(f"unknown command '{name}'{did_you_mean(name, COMMANDS)}")
+        return super().resolve_command(ctx, args)
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="pantodyn")
+def cli() -> None:
+    """pantodyn: pantograph-catenary dynamics and condition diagnostics."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``pantodyn`` console script; returns the exit code."""
+    try:
+        cli.main(args=argv, prog_name="pantodyn", standalone_mode=False)
+    except ParameterError as exc:
+        click.echo(f"pantodyn: error: {exc}", err=True)
+        return 2
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.Abort:
+        click.echo("pantodyn: aborted", err=True)
+        return 1
+    except click.ClickException as exc:
+        click.echo(f"pantodyn: error: {exc.format_message()}", err=True)
+        return exc.exit_code
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

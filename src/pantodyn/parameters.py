@@ -1,0 +1,107 @@
+"""Base class for pantodyn's immutable, validated parameter objects.
+
+A parameter object is a frozen pydantic model: every field has a unit, a physical range and
+a docstring-level description; construction with a value outside the range, a NaN or an
+infinity, or an unknown key raises :class:`~pantodyn.errors.ParameterError` with one line
+naming the parameter and its allowed range (with a "did you mean" hint for unknown keys).
+
+Declare fields with :func:`quantity`::
+
+    class Oscillator(ParameterSet):
+        mass: float = quantity(1.0, unit="kg", gt=0, description="Modal mass")
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from pantodyn.errors import ParameterError, reject_unknown
+
+
+def quantity(
+    default: Any = ...,
+    *,
+    unit: str,
+    description: str,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+) -> Any:
+    """A physical field: default, SI unit, description and allowed range."""
+    return Field(
+        default,
+        gt=gt,
+        ge=ge,
+        lt=lt,
+        le=le,
+        description=description,
+        json_schema_extra={"unit": unit},
+    )
+
+
+def _range_text(field) -> str:
+    low, high, low_open, high_open = -math.inf, math.inf, True, True
+    for meta in field.metadata:
+        for attr, is_low, is_open in (("gt", True, True), ("ge", True, False), ("lt", False, True), ("le", False, False)):
+            value = getattr(meta, attr, None)
+            if value is None:
+                continue
+            if is_low:
+                low, low_open = value, is_open
+            else:
+                high, high_open = value, is_open
+    if low == -math.inf and high == math.inf:
+        return "any finite value"
+    left = "(" if low_open else "["
+    right = ")" if high_open else "]"
+    fmt = lambda v: "inf" if v == math.inf else "-inf" if v == -math.inf else f"{v:g}"
+    return f"{left}{fmt(low)}, {fmt(high)}{right}"
+
+
+class ParameterSet(BaseModel):
+    """Frozen, validated parameter object (see module docstring)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, validate_default=True)
+
+    def __init__(self, **data: Any) -> None:
+        reject_unknown(f"{type(self).__name__} parameter", data, type(self).model_fields)
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise ParameterError(self._explain(exc)) from None
+
+    @classmethod
+    def _explain(cls, exc: ValidationError) -> str:
+        err = exc.errors()[0]
+        name = str(err["loc"][0]) if err["loc"] else "?"
+        field = cls.model_fields.get(name)
+        value = err.get("input")
+        if field is None:
+            return f"{cls.__name__}: {err['msg']}"
+        unit = (field.json_schema_extra or {}).get("unit", "")
+        unit_text = f" [{unit}]" if unit and unit != "-" else ""
+        if err["type"] in ("finite_number",):
+            reason = "must be a finite number"
+        elif err["type"].startswith(("greater", "less")):
+            reason = "out of range"
+        else:
+            reason = err["msg"].lower()
+        return f"{name} = {value!r}: {reason}; allowed range {_range_text(field)}{unit_text}"
+
+    def replace(self, **changes: Any) -> "ParameterSet":
+        """Return a copy with some fields changed, validated like a new object."""
+        return type(self)(**{**self.model_dump(), **changes})
+
+    @classmethod
+    def units(cls) -> dict[str, str]:
+        """Map each field name to its SI unit."""
+        return {n: (f.json_schema_extra or {}).get("unit", "") for n, f in cls.model_fields.items()}
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        """Map each field name to its description."""
+        return {n: f.description or "" for n, f in cls.model_fields.items()}
