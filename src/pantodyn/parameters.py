@@ -77,17 +77,23 @@ class ParameterSet(BaseModel):
     @classmethod
     def _explain(cls, exc: ValidationError) -> str:
         err = exc.errors()[0]
-        name = str(err["loc"][0]) if err["loc"] else "?"
+        name = str(err["loc"][0]) if err["loc"] else ""
         field = cls.model_fields.get(name)
+        if field is None:  # a model-level consistency check
+            msg = err["msg"].removeprefix("Value error, ")
+            return f"{cls.__name__}: {msg}"
         value = err.get("input")
-        if field is None:
-            return f"{cls.__name__}: {err['msg']}"
         unit = (field.json_schema_extra or {}).get("unit", "")
         unit_text = f" [{unit}]" if unit and unit != "-" else ""
-        if err["type"] in ("finite_number",):
+        kind = err["type"]
+        if kind == "missing":
+            return f"{name}: missing; a value is required{unit_text}"
+        if kind == "finite_number":
             reason = "must be a finite number"
-        elif err["type"].startswith(("greater", "less")):
+        elif kind.startswith(("greater", "less")):
             reason = "out of range"
+        elif kind in ("literal_error", "enum"):
+            return f"{name} = {value!r}: {err['msg'].lower()}"
         else:
             reason = err["msg"].lower()
         return f"{name} = {value!r}: {reason}; allowed range {_range_text(field)}{unit_text}"

@@ -1,0 +1,31 @@
+"""The two-coordinate reduced-order model of pantograph-contact wire interaction.
+
+Paper Section 2.1, Eqs. (4)-(8) and (11): the dominant contact-wire mode x_c and the
+pantograph head x_p coupled by the interaction force F_int.
+"""
+
+from pantodyn.rom.frequency import (
+    StationaryResponse,
+    contact_force_sd_from_psd,
+    stationary_response_white_noise,
+    transfer_height_to_force,
+    transfer_wind_to_force,
+)
+from pantodyn.rom.modal import CoupledModes, coupled_modes, uncoupled_natural_frequency
+from pantodyn.rom.parameters import ROMParameters, Scenario
+from pantodyn.rom.simulation import ROMResult, simulate
+
+__all__ = [
+    "ROMParameters",
+    "Scenario",
+    "simulate",
+    "ROMResult",
+    "uncoupled_natural_frequency",
+    "coupled_modes",
+    "CoupledModes",
+    "transfer_wind_to_force",
+    "transfer_height_to_force",
+    "contact_force_sd_from_psd",
+    "stationary_response_white_noise",
+    "StationaryResponse",
+]

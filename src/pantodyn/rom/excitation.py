@@ -1,0 +1,90 @@
+"""Excitations seen by the moving pantograph (pure, vectorised functions of position x [m]).
+
+- periodic contact-wire stiffness along each span, k_c(x) = k_c (1 + alpha cos(2 pi x/L)
+  + alpha_d cos(2 pi n_d x/L)) — stiffest at the supports (x = 0, L, 2L, ...);
+- contact-wire height profiles: the parabolic pre-sag of each span and a random
+  band-limited irregularity;
+- a generalised wind force Q_w(t) given as a sampled series or a callable (the hook the wind
+  models of :mod:`pantodyn.wind` plug into).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from pantodyn.errors import ParameterError
+
+WindForce = np.ndarray | Callable[[np.ndarray], np.ndarray] | None
+
+
+def stiffness_factor(x, span_length, alpha=0.0, alpha_dropper=0.0, dropper_bays=1):
+    """Relative contact-wire stiffness k_c(x)/k_c along the line [-].
+
+    Parameters
+    ----------
+    x : array
+        Position of the contact point along the line [m].
+    span_length : float
+        Span length L [m].
+    alpha, alpha_dropper : float
+        Amplitudes of the span and dropper-pitch harmonics [-].
+    dropper_bays : int
+        Order n_d of the dropper-pitch harmonic (bays per span) [-].
+    """
+    phase = 2.0 * np.pi * np.asarray(x, dtype=float) / span_length
+    return 1.0 + alpha * np.cos(phase) + alpha_dropper * np.cos(dropper_bays * phase)
+
+
+def presag_profile(x, span_length, presag):
+    """Height y0(x) and slope dy0/dx of a parabolic pre-sag repeated every span [m, -].
+
+    y0 = -4 s xi (1 - xi), xi = (x mod L) / L: zero at the supports, -s at mid-span.
+    """
+    xi = np.mod(np.asarray(x, dtype=float), span_length) / span_length
+    height = -4.0 * presag * xi * (1.0 - xi)
+    slope = -4.0 * presag * (1.0 - 2.0 * xi) / span_length
+    return height, slope
+
+
+def random_irregularity(x, rms, wavelength_min, wavelength_max, seed):
+    """Random height irregularity and its slope along x, flat in wavenumber [m, -].
+
+    A sum of harmonics with equal amplitudes and random phases (spectral representation) at
+    wavenumbers spaced 2 pi / (x_max - x_min) between 2 pi/wavelength_max and
+    2 pi/wavelength_min; scaled so the RMS over the band is ``rms``. Reproducible: the same
+    seed gives the same profile bit for bit.
+    """
+    x = np.asarray(x, dtype=float)
+    length = max(float(x.max() - x.min()), wavelength_max)
+    dk = 2.0 * np.pi / length
+    k = np.arange(2.0 * np.pi / wavelength_max, 2.0 * np.pi / wavelength_min + 0.5 * dk, dk)
+    phases = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, k.size)
+    amplitude = rms * np.sqrt(2.0 / k.size)
+    arg = np.outer(x, k) + phases
+    return amplitude * np.cos(arg).sum(axis=1), -amplitude * (np.sin(arg) * k).sum(axis=1)
+
+
+def sample_wind_force(wind_force: WindForce, time: np.ndarray) -> np.ndarray:
+    """Generalised wind force Q_w on the time grid [N].
+
+    ``wind_force`` is None (no wind), an array sampled on ``time`` (length n or n-1: one value
+    per step, held over the step), or a callable t [s] -> Q_w [N] evaluated on the grid.
+    """
+    n = time.size
+    if wind_force is None:
+        return np.zeros(n)
+    if callable(wind_force):
+        values = np.broadcast_to(np.asarray(wind_force(time), dtype=float), (n,)).copy()
+    else:
+        values = np.asarray(wind_force, dtype=float)
+        if values.ndim != 1 or values.size not in (n, n - 1):
+            raise ParameterError(
+                f"wind_force: sampled series must have {n} (or {n - 1}) values on the time grid, got shape {values.shape}"
+            )
+        if values.size == n - 1:
+            values = np.append(values, values[-1])
+    if not np.all(np.isfinite(values)):
+        raise ParameterError("wind_force: must be finite everywhere; allowed range any finite value [N]")
+    return values

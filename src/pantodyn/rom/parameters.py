@@ -1,0 +1,158 @@
+"""Parameter objects of the two-coordinate reduced-order model (paper Eqs. 4-6).
+
+:class:`ROMParameters` holds the structural parameters of Eqs. (4)-(6); :class:`Scenario`
+the operating conditions and excitations (train speed, span, stiffness non-uniformity,
+contact-wire geometry, duration, time step, contact law). Both are frozen and validated on
+construction; see :mod:`pantodyn.parameters`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import model_validator
+
+from pantodyn.errors import ParameterError
+from pantodyn.parameters import ParameterSet, quantity
+
+
+class ROMParameters(ParameterSet):
+    """Structural parameters of the two-coordinate model, paper Eqs. (4)-(6).
+
+    Parameters
+    ----------
+    m_c : float
+        Equivalent modal mass of the dominant contact-wire mode [kg].
+    c_c : float
+        Equivalent modal damping of the contact-wire coordinate [N s/m].
+    k_c : float
+        Equivalent modal stiffness of the contact-wire coordinate (span average) [N/m].
+    m_p : float
+        Reduced pantograph (head) mass [kg].
+    c_p : float
+        Pantograph damping to the car body [N s/m].
+    k_p : float
+        Pantograph stiffness to the car body [N/m]; 0 for a constant-force mechanism.
+    k_int : float
+        Equivalent contact stiffness between head and wire [N/m].
+    c_int : float
+        Equivalent contact damping [N s/m].
+    F_up : float
+        Static uplift force of the pantograph mechanism [N].
+    """
+
+    m_c: float = quantity(unit="kg", gt=0, description="contact-wire modal mass")
+    c_c: float = quantity(unit="N s/m", ge=0, description="contact-wire modal damping")
+    k_c: float = quantity(unit="N/m", gt=0, description="contact-wire modal stiffness")
+    m_p: float = quantity(unit="kg", gt=0, description="pantograph head mass")
+    c_p: float = quantity(unit="N s/m", ge=0, description="pantograph damping")
+    k_p: float = quantity(unit="N/m", ge=0, description="pantograph stiffness")
+    k_int: float = quantity(unit="N/m", gt=0, description="contact stiffness")
+    c_int: float = quantity(unit="N s/m", ge=0, description="contact damping")
+    F_up: float = quantity(unit="N", ge=0, description="static uplift force")
+
+    def with_stiffness_loss(self, percent: float) -> "ROMParameters":
+        """Copy with k_c reduced by a uniform, spanwise-averaged stiffness loss.
+
+        Parameters
+        ----------
+        percent : float
+            Stiffness loss as a percentage of k_c, in [0, 100) [%] (paper Section 3.2, Table 2).
+        """
+        if not (math.isfinite(percent) and 0 <= percent < 100):
+            raise ParameterError(
+                f"stiffness_loss = {percent!r}: out of range; allowed range [0, 100) [%]"
+            )
+        return self.replace(k_c=self.k_c * (1.0 - percent / 100.0))
+
+
+ContactLaw = Literal["bilateral", "unilateral"]
+
+
+class Scenario(ParameterSet):
+    """Operating conditions and excitations of a reduced-order run.
+
+    Parameters
+    ----------
+    speed : float
+        Train speed v [m/s]; the contact point moves along the line at x = v t.
+    span_length : float
+        Span length L_span [m].
+    stiffness_variation : float
+        Non-uniformity alpha of the contact-wire stiffness along the span,
+        k_c(x) = k_c (1 + alpha cos(2 pi x / L_span) + ...) [-] (stiffest at the supports).
+    dropper_harmonic : float
+        Relative amplitude of the dropper-pitch harmonic alpha_d cos(2 pi n_d x / L_span) [-].
+    dropper_bays : int
+        Number n_d of dropper bays per span (the harmonic's order) [-].
+    presag : float
+        Mid-span pre-sag of the contact wire; the height profile seen by the pantograph is
+        y0(x) = -4 s xi (1 - xi), xi = (x mod L_span) / L_span [m].
+    irregularity_rms : float
+        RMS of a random contact-wire height irregularity (band-limited, flat in wavenumber
+        between the two wavelengths below, generated from ``seed``) [m].
+    irregularity_wavelength_min, irregularity_wavelength_max : float
+        Wavelength band of the random irregularity [m].
+    duration : float
+        Simulated time [s].
+    time_step : float
+        Output and input-hold time step [s]. With a moving time-varying stiffness it is
+        reduced slightly so that a whole number of steps spans one span passage.
+    contact_law : {"bilateral", "unilateral"}
+        ``bilateral``: Eq. (6) everywhere, F_int may become negative (contact loss is
+        F_int <= 0, Eq. 7). ``unilateral``: F_int = 0 while the bodies are apart.
+    analysis_start : float
+        Start of the analysis window; the part before is the start-up transient [s].
+    lowpass_hz : float or None
+        Low-pass cut-off applied before the statistics (the standards use 20 Hz) [Hz].
+    seed : int
+        Seed of every random input of the scenario [-].
+    """
+
+    speed: float = quantity(69.444, unit="m/s", ge=0, description="train speed")
+    span_length: float = quantity(60.0, unit="m", gt=0, description="span length")
+    stiffness_variation: float = quantity(0.0, unit="-", ge=0, lt=1, description="stiffness non-uniformity alpha")
+    dropper_harmonic: float = quantity(0.0, unit="-", ge=0, lt=1, description="dropper-pitch harmonic amplitude")
+    dropper_bays: int = quantity(8, unit="-", ge=1, le=100, description="dropper bays per span")
+    presag: float = quantity(0.0, unit="m", ge=0, le=1, description="mid-span pre-sag")
+    irregularity_rms: float = quantity(0.0, unit="m", ge=0, le=0.5, description="random height irregularity RMS")
+    irregularity_wavelength_min: float = quantity(1.0, unit="m", gt=0, description="shortest irregularity wavelength")
+    irregularity_wavelength_max: float = quantity(60.0, unit="m", gt=0, description="longest irregularity wavelength")
+    duration: float = quantity(100.0, unit="s", gt=0, le=1e5, description="simulated time")
+    time_step: float = quantity(1e-3, unit="s", gt=0, le=1.0, description="time step")
+    contact_law: ContactLaw = quantity("bilateral", unit="-", description="contact law")
+    analysis_start: float = quantity(0.0, unit="s", ge=0, description="start of the analysis window")
+    lowpass_hz: float | None = quantity(None, unit="Hz", gt=0, description="low-pass cut-off for the statistics")
+    seed: int = quantity(0, unit="-", ge=0, description="random seed")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Scenario":
+        if self.stiffness_variation + self.dropper_harmonic >= 1:
+            raise ValueError("stiffness_variation + dropper_harmonic must be < 1 so that k_c(x) > 0")
+        if self.irregularity_wavelength_min >= self.irregularity_wavelength_max:
+            raise ValueError("irregularity_wavelength_min must be < irregularity_wavelength_max")
+        if self.analysis_start >= self.duration:
+            raise ValueError("analysis_start must be < duration")
+        return self
+
+    @property
+    def time_varying(self) -> bool:
+        """True when the pantograph sees a stiffness that varies along the line."""
+        return self.speed > 0 and (self.stiffness_variation > 0 or self.dropper_harmonic > 0)
+
+    def excitation_frequencies(self) -> dict[str, float]:
+        """Highest frequency [Hz] of each excitation present in the scenario."""
+        f_span = self.speed / self.span_length
+        freqs: dict[str, float] = {}
+        if self.speed > 0 and self.stiffness_variation > 0:
+            freqs["span passage (stiffness_variation)"] = f_span
+        if self.speed > 0 and self.dropper_harmonic > 0:
+            freqs["dropper-pitch harmonic"] = self.dropper_bays * f_span
+        if self.speed > 0 and self.presag > 0:
+            # the parabolic pre-sag repeats every span; its harmonics fall as 1/n^2, the
+            # 5th carries < 0.2 % of the amplitude, so 5 f_span bounds the content
+            freqs["pre-sag profile (5th harmonic)"] = 5 * f_span
+        if self.speed > 0 and self.irregularity_rms > 0:
+            freqs["height irregularity"] = self.speed / self.irregularity_wavelength_min
+        return freqs

@@ -1,0 +1,323 @@
+"""Orchestrator of a reduced-order run: :func:`simulate` -> :class:`ROMResult`."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from pantodyn.errors import ParameterError
+from pantodyn.indicators import ContactForceIndicators, contact_force_indicators
+from pantodyn.io import write_figure, write_netcdf
+from pantodyn.rom.excitation import (
+    WindForce,
+    presag_profile,
+    random_irregularity,
+    sample_wind_force,
+    stiffness_factor,
+)
+from pantodyn.rom.modal import CoupledModes, coupled_modes, uncoupled_natural_frequency
+from pantodyn.rom.model import contact_force_map, penetration_map, state_matrices, static_equilibrium
+from pantodyn.rom.parameters import ROMParameters, Scenario
+from pantodyn.rom.time_domain import _GAUSS, Branch, magnus_transition, solve_piecewise
+
+#: Samples per period required at the highest excitation frequency. Ten samples keep the
+#: zero-order-hold input within 1.6 % in amplitude of the harmonic it samples
+#: (|sinc(1/10)| = 0.984) and resolve its peaks for the actual max/min indicators.
+SAMPLES_PER_PERIOD = 10
+
+#: Largest number of time samples of one run (memory bound: about 1 kB per sample).
+MAX_SAMPLES = 20_000_000
+
+
+@dataclass
+class ROMResult:
+    """Result of a reduced-order run.
+
+    Attributes
+    ----------
+    parameters : ROMParameters
+        Structural parameters used.
+    scenario : Scenario
+        Scenario used, with the effective time step.
+    dataset : xarray.Dataset
+        Time histories (``time`` [s]): x_c, x_p [m], v_c, v_p [m/s], contact_force [N],
+        in_contact [-], position [m], k_c [N/m], wind_force [N], height_irregularity [m].
+    indicators : ContactForceIndicators
+        Contact-force indicators over the analysis window.
+    natural_frequency_rad_s : float
+        Uncoupled omega_n = sqrt(k_c/m_c), paper Eq. (11) [rad/s].
+    modes : CoupledModes
+        Coupled 2-DOF modes in contact.
+    separation_times, recontact_times : list of float
+        Located contact-loss and re-contact instants (unilateral law) [s].
+    wall_time_s : float
+        Wall-clock time of the solve [s].
+    """
+
+    parameters: ROMParameters
+    scenario: Scenario
+    dataset: xr.Dataset
+    indicators: ContactForceIndicators
+    natural_frequency_rad_s: float
+    modes: CoupledModes
+    separation_times: list = field(default_factory=list)
+    recontact_times: list = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.dataset["time"].values
+
+    @property
+    def contact_force(self) -> np.ndarray:
+        """Contact force F_int(t) [N]."""
+        return self.dataset["contact_force"].values
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary with the keys of ``pantodyn rom --json``."""
+        out = {
+            "natural_frequency_rad_s": self.natural_frequency_rad_s,
+            "coupled_frequencies_rad_s": self.modes.natural_frequencies_rad_s.tolist(),
+            "coupled_damping_ratios": self.modes.damping_ratios.tolist(),
+        }
+        out.update(self.indicators.to_dict())
+        out["n_separations"] = len(self.separation_times)
+        out["parameters"] = {**self.parameters.model_dump(), **self.scenario.model_dump()}
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal."""
+        ind = self.indicators
+        modes = ", ".join(
+            f"{w:.2f} rad/s (zeta {z:.3f})"
+            for w, z in zip(self.modes.natural_frequencies_rad_s, self.modes.damping_ratios)
+        )
+        return "\n".join(
+            [
+                f"uncoupled omega_n = sqrt(k_c/m_c) = {self.natural_frequency_rad_s:.2f} rad/s (paper Eq. 11)",
+                f"coupled modes in contact: {modes}",
+                f"mean {ind.mean_contact_force_N:.2f} N, SD {ind.contact_force_sd_N:.2f} N, "
+                f"P(F<=0) {ind.p_contact_loss:.4f} (Gaussian {ind.p_contact_loss_gaussian:.4f}), "
+                f"R_contact {ind.r_contact:.4f}",
+            ]
+        )
+
+    def to_netcdf(self, path) -> None:
+        """Write the time histories and indicators to NetCDF, atomically."""
+        ds = self.dataset.copy()
+        for key, value in self.indicators.to_dict().items():
+            if value is not None:
+                ds.attrs[key] = value
+        for key, value in {**self.parameters.model_dump(), **self.scenario.model_dump()}.items():
+            ds.attrs[f"parameter_{key}"] = "none" if value is None else value
+        write_netcdf(ds, path)
+
+    def plot(self):
+        """Figure with F_int(t) and its PSD (Welch); returns the matplotlib figure."""
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+        from scipy import signal
+
+        t, force = self.time, self.contact_force
+        fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(9, 6.5), constrained_layout=True)
+        ax_t.plot(t, force, lw=0.7, color="C0", label="F_int")
+        ax_t.axhline(self.indicators.mean_contact_force_N, color="k", lw=0.8, ls="--", label="mean")
+        ax_t.axhline(0.0, color="C3", lw=0.8, label="contact loss (F_int = 0)")
+        ax_t.set_xlabel("time [s]")
+        ax_t.set_ylabel("contact force [N]")
+        ax_t.legend(loc="upper right", fontsize=8)
+        fs = 1.0 / (t[1] - t[0])
+        f, pxx = signal.welch(force - force.mean(), fs=fs, nperseg=min(force.size, int(20 * fs)))
+        ax_f.semilogy(f[1:], pxx[1:], lw=0.8)
+        ax_f.set_xlim(0, min(50.0, fs / 2))
+        ax_f.set_xlabel("frequency [Hz]")
+        ax_f.set_ylabel("PSD of F_int [N$^2$/Hz]")
+        for w in self.modes.natural_frequencies_rad_s:
+            ax_f.axvline(w / (2 * np.pi), color="C2", lw=0.8, ls=":")
+        ax_f.axvline(self.natural_frequency_rad_s / (2 * np.pi), color="C1", lw=0.8, ls="--")
+        ax_f.set_title("dotted: coupled modes, dashed: uncoupled omega_n (Eq. 11)", fontsize=9)
+        return fig
+
+    def save_plot(self, path) -> None:
+        """Write :meth:`plot` to a PNG file, atomically."""
+        import matplotlib.pyplot as plt
+
+        fig = self.plot()
+        try:
+            write_figure(fig, path)
+        finally:
+            plt.close(fig)
+
+
+def _time_grid(scenario: Scenario) -> tuple[np.ndarray, float, int]:
+    """Grid, effective step and number M of steps per period of the moving stiffness."""
+    dt = scenario.time_step
+    freqs = scenario.excitation_frequencies()
+    if freqs:
+        name, f_max = max(freqs.items(), key=lambda kv: kv[1])
+        dt_max = 1.0 / (SAMPLES_PER_PERIOD * f_max)
+        if dt > dt_max * (1 + 1e-12):
+            raise ParameterError(
+                f"time_step = {dt:g}: too coarse for the excitation; allowed range (0, {dt_max:.4g}] [s] "
+                f"({SAMPLES_PER_PERIOD} samples per period of the {name} at {f_max:.4g} Hz)"
+            )
+    steps_per_period = 1
+    if scenario.time_varying:
+        period = scenario.span_length / scenario.speed
+        steps_per_period = math.ceil(period / dt - 1e-9)
+        dt = period / steps_per_period
+    n = int(round(scenario.duration / dt)) + 1
+    if n > MAX_SAMPLES:
+        raise ParameterError(
+            f"duration / time_step = {n} samples: too many; allowed range [2, {MAX_SAMPLES}] (raise time_step or shorten duration)"
+        )
+    if n < 2:
+        raise ParameterError(f"time_step = {dt:g}: longer than the duration {scenario.duration:g} s")
+    return np.arange(n) * dt, dt, steps_per_period
+
+
+def _height_input(scenario: Scenario, position: np.ndarray, height_profile) -> tuple[np.ndarray, np.ndarray]:
+    """Height irregularity y0 [m] and its rate dy0/dt [m/s] at the contact point."""
+    v = scenario.speed
+    y0 = np.zeros_like(position)
+    slope = np.zeros_like(position)
+    if scenario.presag > 0:
+        h, s = presag_profile(position, scenario.span_length, scenario.presag)
+        y0, slope = y0 + h, slope + s
+    if scenario.irregularity_rms > 0:
+        h, s = random_irregularity(
+            position,
+            scenario.irregularity_rms,
+            scenario.irregularity_wavelength_min,
+            scenario.irregularity_wavelength_max,
+            scenario.seed,
+        )
+        y0, slope = y0 + h, slope + s
+    if height_profile is not None:
+        h = np.broadcast_to(np.asarray(height_profile(position), dtype=float), position.shape)
+        if not np.all(np.isfinite(h)):
+            raise ParameterError("height_profile: must be finite along the line [m]")
+        y0 = y0 + h
+        if v > 0:
+            slope = slope + np.gradient(h, position)
+    return y0, v * slope
+
+
+def simulate(
+    params: ROMParameters,
+    scenario: Scenario | None = None,
+    *,
+    wind_force: WindForce = None,
+    height_profile: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> ROMResult:
+    """Run the two-coordinate model (paper Eqs. 4-6) over a scenario.
+
+    Parameters
+    ----------
+    params : ROMParameters
+        Structural parameters.
+    scenario : Scenario, optional
+        Operating conditions and excitations (defaults: :class:`Scenario` defaults).
+    wind_force : array or callable, optional
+        Generalised wind force Q_w on the contact-wire coordinate: a series sampled on the
+        time grid or a callable t [s] -> Q_w [N] (held over each step).
+    height_profile : callable, optional
+        Additional contact-wire height irregularity y0(x) [m] as a function of the position
+        along the line x [m]; its slope is taken numerically.
+
+    Returns
+    -------
+    ROMResult
+    """
+    scenario = scenario or Scenario()
+    start = _time.perf_counter()
+    time, dt, M = _time_grid(scenario)
+    if scenario.time_step != dt:
+        scenario = scenario.replace(time_step=dt)
+    n = time.size
+    v = scenario.speed
+    position = v * time
+
+    def k_of_t(t):
+        return params.k_c * stiffness_factor(
+            v * t, scenario.span_length, scenario.stiffness_variation, scenario.dropper_harmonic, scenario.dropper_bays
+        )
+
+    y0, y0_rate = _height_input(scenario, position, height_profile)
+    u = np.column_stack([sample_wind_force(wind_force, time), np.full(n, params.F_up), y0, y0_rate])
+
+    phase_times = np.arange(M) * dt
+    step_phase = np.arange(n - 1) % M
+
+    def branch(in_contact: bool) -> Branch:
+        A1, B = state_matrices(params, k_of_t(phase_times + _GAUSS[0] * dt), in_contact)
+        A2, _ = state_matrices(params, k_of_t(phase_times + _GAUSS[1] * dt), in_contact)
+        Phi, Gam = magnus_transition(A1, A2, B, np.full(M, dt))
+        g = np.einsum("kij,kj->ki", Gam[step_phase], u[:-1]) if M > 1 else u[:-1] @ Gam[0].T
+
+        def substep(t, tau, z, u_k):
+            if tau <= 0:
+                return z
+            a1, b = state_matrices(params, k_of_t(t + _GAUSS[0] * tau), in_contact)
+            a2, _ = state_matrices(params, k_of_t(t + _GAUSS[1] * tau), in_contact)
+            phi, gam = magnus_transition(a1, a2, b, tau)
+            return phi @ z + gam @ u_k
+
+        return Branch(Phi=Phi, g=g, substep=substep)
+
+    C_F, D_F = contact_force_map(params)
+    C_d, D_d = penetration_map()
+
+    def switching(z, uu):
+        return np.minimum(z @ C_F + uu @ D_F, params.k_int * (z @ C_d + uu @ D_d))
+
+    u_static = u[0].copy()
+    u_static[3] = 0.0
+    z0, contact0 = static_equilibrium(params, float(k_of_t(0.0)), u_static)
+    unilateral = scenario.contact_law == "unilateral"
+    if not unilateral:
+        contact0 = True
+    sol = solve_piecewise(branch(True), branch(False) if unilateral else None, switching, u, time, z0, contact0)
+    force = np.einsum("ki,i->k", sol.z, C_F) + u @ D_F
+    force = np.where(sol.in_contact, force, 0.0)
+
+    indicators = contact_force_indicators(
+        time, force, lowpass_hz=scenario.lowpass_hz, window=(scenario.analysis_start, time[-1])
+    )
+    units = {
+        "x_c": ("m", "contact-wire displacement (dominant mode), upward"),
+        "x_p": ("m", "pantograph-head displacement, upward"),
+        "v_c": ("m/s", "contact-wire velocity"),
+        "v_p": ("m/s", "pantograph-head velocity"),
+    }
+    data = {name: ("time", sol.z[:, i], {"units": units[name][0], "long_name": units[name][1]}) for i, name in enumerate(units)}
+    data["contact_force"] = ("time", force, {"units": "N", "long_name": "interaction force F_int (Eq. 6)"})
+    data["in_contact"] = ("time", sol.in_contact.astype(np.int8), {"units": "1", "long_name": "1 in contact, 0 separated"})
+    data["position"] = ("time", position, {"units": "m", "long_name": "contact-point position along the line"})
+    data["k_c"] = ("time", k_of_t(time), {"units": "N/m", "long_name": "contact-wire stiffness seen by the pantograph"})
+    data["wind_force"] = ("time", u[:, 0], {"units": "N", "long_name": "generalised wind force Q_w"})
+    data["height_irregularity"] = ("time", y0, {"units": "m", "long_name": "contact-wire height irregularity y0"})
+    dataset = xr.Dataset(
+        data,
+        coords={"time": ("time", time, {"units": "s", "long_name": "time"})},
+        attrs={"title": "pantodyn two-coordinate reduced-order model run", "model": "pantodyn.rom (paper Eqs. 4-6)"},
+    )
+    return ROMResult(
+        parameters=params,
+        scenario=scenario,
+        dataset=dataset,
+        indicators=indicators,
+        natural_frequency_rad_s=uncoupled_natural_frequency(params),
+        modes=coupled_modes(params),
+        separation_times=sol.separation_times,
+        recontact_times=sol.recontact_times,
+        wall_time_s=_time.perf_counter() - start,
+    )

@@ -1,0 +1,226 @@
+"""Time-domain solvers of the two-coordinate model.
+
+Between two output instants the model is linear, with a stiffness k_c(v t) that is
+periodic in time when the pantograph passes identical spans. The input u is held
+constant over each step (zero-order hold). Each step is therefore integrated *exactly* for
+a time-invariant system (matrix exponential of the augmented matrix [[A, B], [0, 0]]) and
+to fourth order in the step for the moving stiffness (two-point Gauss-Legendre Magnus
+integrator, Blanes, Casas & Ros, BIT 40 (2000) 434-450: Omega = dt/2 (X1 + X2) +
+sqrt(3)/12 dt^2 [X2, X1]); with periodic coefficients only one period of transition
+matrices is computed.
+
+Long records are advanced in blocks (forced block responses computed for all blocks at
+once, then a short recursion over block boundaries), so a 100 000-step record costs about
+2 sqrt(100 000) vectorised operations instead of 100 000 Python steps.
+
+The unilateral contact law is piecewise linear: contact (Eq. 6 active) and free flight.
+The solver advances in the current branch, detects the first sign change of the switching
+function (contact force in contact, penetration in flight), locates the switching instant
+inside the step by Brent's method on the exact sub-step solution, and restarts in the
+other branch from the located state. Excursions shorter than one time step are not
+resolved (the switching function is monitored at the output instants).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import linalg, optimize
+
+from pantodyn.rom.model import N_INPUTS, N_STATES
+
+_GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
+_MAX_SWITCHES_PER_STEP = 16
+
+
+def _augmented(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    X = np.zeros(A.shape[:-2] + (N_STATES + N_INPUTS, N_STATES + N_INPUTS))
+    X[..., :N_STATES, :N_STATES] = A
+    X[..., :N_STATES, N_STATES:] = B
+    return X
+
+
+def magnus_transition(A1, A2, B, dt):
+    """Transition (Phi, Gamma) of one held-input step of length dt [s].
+
+    ``A1``, ``A2`` are the state matrices at the two Gauss points of the step (equal for a
+    time-invariant system, where the result is the exact exp(A dt) and its input integral).
+    Shapes (..., 4, 4); returns Phi (..., 4, 4) and Gamma (..., 4, 4) with
+    z(t + dt) = Phi z(t) + Gamma u.
+    """
+    dt = np.asarray(dt, dtype=float)[..., None, None]
+    X1, X2 = _augmented(A1, B), _augmented(A2, B)
+    omega = 0.5 * dt * (X1 + X2) + (math.sqrt(3.0) / 12.0) * dt**2 * (X2 @ X1 - X1 @ X2)
+    E = linalg.expm(omega)
+    return E[..., :N_STATES, :N_STATES], E[..., :N_STATES, N_STATES:]
+
+
+def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int = 0) -> np.ndarray:
+    """States of the recursion z_{k+1} = Phi_{(phase0 + k) mod M} z_k + g_k.
+
+    Parameters
+    ----------
+    Phi : array (M, n, n)
+        Transition matrices of one period of M steps (M = 1: time-invariant).
+    g : array (W, n)
+        Forced increment of each step (Gamma_k u_k).
+    z0 : array (n,)
+        State at the start.
+    phase0 : int
+        Phase (step index modulo M) of the first step.
+
+    Returns
+    -------
+    array (W + 1, n)
+        z_0 ... z_W.
+    """
+    M, n = Phi.shape[0], Phi.shape[1]
+    W = g.shape[0]
+    Phi = np.roll(Phi, -(phase0 % M), axis=0)
+    block = M * math.ceil(math.sqrt(max(W, 1)) / M)
+    if block >= W:
+        z = np.empty((W + 1, n))
+        z[0] = z0
+        for k in range(W):
+            z[k + 1] = Phi[k % M] @ z[k] + g[k]
+        return z
+    n_blocks = math.ceil(W / block)
+    G = np.zeros((n_blocks * block, n))
+    G[:W] = g
+    G = np.ascontiguousarray(G.reshape(n_blocks, block, n).transpose(1, 0, 2))  # (block, n_blocks, n)
+    Y = np.empty((block + 1, n_blocks, n))  # forced response of every block from rest
+    Y[0] = 0.0
+    C = np.empty((block + 1, n, n))  # C[j] = Phi_{j-1} ... Phi_0
+    C[0] = np.eye(n)
+    for j in range(block):
+        P = Phi[j % M]
+        np.matmul(Y[j], P.T, out=Y[j + 1])
+        Y[j + 1] += G[j]
+        np.matmul(P, C[j], out=C[j + 1])
+    starts = np.empty((n_blocks + 1, n))
+    starts[0] = z0
+    T = C[block]
+    for b in range(n_blocks):
+        starts[b + 1] = T @ starts[b] + Y[block, b]
+    Z = np.matmul(starts[:n_blocks], C[:block].transpose(0, 2, 1)) + Y[:block]  # (block, n_blocks, n)
+    return np.concatenate([Z.transpose(1, 0, 2).reshape(-1, n), starts[-1:]])[: W + 1]
+
+
+@dataclass
+class Branch:
+    """One linear branch of the model (contact or free flight) on the time grid."""
+
+    Phi: np.ndarray  # (M, 4, 4) transition matrices of one period
+    g: np.ndarray  # (N-1, 4) forced increments Gamma_k u_k
+    substep: object  # callable (t, tau, z, u) -> z(t + tau)
+
+
+@dataclass
+class PiecewiseSolution:
+    """States on the grid, branch at each grid instant and the located switching instants."""
+
+    z: np.ndarray
+    in_contact: np.ndarray
+    separation_times: list = field(default_factory=list)
+    recontact_times: list = field(default_factory=list)
+
+
+def solve_piecewise(
+    contact: Branch,
+    free: Branch | None,
+    switching,
+    u: np.ndarray,
+    time: np.ndarray,
+    z0: np.ndarray,
+    in_contact0: bool,
+) -> PiecewiseSolution:
+    """Advance the model on the grid ``time``; ``free=None`` means bilateral (one branch).
+
+    ``switching(z, u)`` (vectorised over leading axes) is positive exactly when the bodies
+    are in contact; it must be continuous in z so that the switching instant is a root.
+    """
+    N = time.size
+    dt = time[1] - time[0]
+    z = np.empty((N, N_STATES))
+    z[0] = z0
+    state = np.zeros(N, dtype=bool)
+    sol = PiecewiseSolution(z=z, in_contact=state)
+    if free is None:
+        z[:] = propagate_linear(contact.Phi, contact.g, z0)
+        state[:] = True
+        return sol
+
+    branches = {True: contact, False: free}
+
+    def crossed(mode: bool, s):
+        return s <= 0.0 if mode else s > 0.0
+
+    mode = in_contact0
+    k, window = 0, 256
+    while k < N - 1:
+        br = branches[mode]
+        if crossed(mode, switching(z[k], u[k])):  # switch at a grid instant
+            (sol.separation_times if mode else sol.recontact_times).append(time[k])
+            mode = not mode
+            br = branches[mode]
+        state[k] = mode
+        W = min(window, N - 1 - k)
+        M = br.Phi.shape[0]
+        zz = propagate_linear(br.Phi, br.g[k : k + W], z[k], phase0=k % M)
+        s_end = switching(zz[1:], u[k : k + W])  # end of step j, input u_j
+        s_next = switching(zz[1:W], u[k + 1 : k + W])  # start of step j+1, input u_{j+1}
+        hit_end = np.flatnonzero(crossed(mode, s_end))
+        hit_next = np.flatnonzero(crossed(mode, s_next))
+        i_end = hit_end[0] if hit_end.size else W
+        i_next = hit_next[0] + 1 if hit_next.size else W  # grid offset of a start-of-step switch
+        if i_end >= W and i_next >= W:
+            z[k + 1 : k + W + 1] = zz[1:]
+            state[k + 1 : k + W + 1] = mode
+            k += W
+            window = min(2 * window, 16384)
+            continue
+        if i_next <= i_end:  # input jump at a grid instant triggers the switch there
+            z[k + 1 : k + i_next + 1] = zz[1 : i_next + 1]
+            state[k + 1 : k + i_next + 1] = mode
+            k += i_next
+            window = 256
+            continue
+        j = k + i_end  # the switch happens inside step j
+        z[k + 1 : j + 1] = zz[1 : i_end + 1]
+        state[k + 1 : j + 1] = mode
+        z[j + 1], mode = _resolve_step(branches, switching, mode, time[j], dt, z[j], u[j], sol)
+        state[j + 1] = mode
+        k = j + 1
+        window = 256
+    state[-1] = mode if N > 1 else in_contact0
+    return sol
+
+
+def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
+    """Integrate one step containing switching instants; return end state and branch."""
+    t, z_cur, remaining = t0, z_start, dt
+    for _ in range(_MAX_SWITCHES_PER_STEP):
+        br = branches[mode]
+
+        def s_of(tau):
+            return float(switching(br.substep(t, tau, z_cur, u_k), u_k))
+
+        s_end = s_of(remaining)
+        if not (s_end <= 0.0 if mode else s_end > 0.0):
+            return br.substep(t, remaining, z_cur, u_k), mode
+        if mode:  # leaving contact: s > 0 at tau = 0, s <= 0 at the end
+            tau = optimize.brentq(s_of, 0.0, remaining, xtol=1e-14 * dt, rtol=4 * np.finfo(float).eps)
+        else:  # entering contact: s <= 0 at tau = 0 (up to round-off), s > 0 at the end
+            s0 = s_of(0.0)
+            tau = 0.0 if s0 > 0 else optimize.brentq(s_of, 0.0, remaining, xtol=1e-14 * dt, rtol=4 * np.finfo(float).eps)
+        z_cur = br.substep(t, tau, z_cur, u_k)
+        (sol.separation_times if mode else sol.recontact_times).append(t + tau)
+        t, remaining, mode = t + tau, remaining - tau, not mode
+        if remaining <= 1e-12 * dt:
+            return z_cur, mode
+    raise RuntimeError(
+        f"contact chatters: more than {_MAX_SWITCHES_PER_STEP} switches within the step at t = {t0:.6g} s; "
+        "reduce time_step or add contact damping"
+    )
