@@ -26,6 +26,7 @@ COMMANDS = {
     "rom": "pantodyn.cli.rom:rom",
     "presets": "pantodyn.cli.presets:presets",
     "demo": "pantodyn.cli.demo:demo",
+    "reliability": "pantodyn.cli.reliability:reliability",
 }
 
 
