@@ -27,6 +27,7 @@ COMMANDS = {
     "presets": "pantodyn.cli.presets:presets",
     "demo": "pantodyn.cli.demo:demo",
     "reliability": "pantodyn.cli.reliability:reliability",
+    "wind": "pantodyn.cli.wind:wind",
 }
 
 

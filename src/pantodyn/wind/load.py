@@ -360,7 +360,7 @@ class WindLoad:
 
         return force
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """Scalar results with unit-suffixed keys (what ``pantodyn wind --json`` prints)."""
         fn = self.mode.natural_frequency
         c_c = self.mode.modal_damping
@@ -399,17 +399,42 @@ class WindLoad:
             "seed": self.seed,
         }
 
-    def welch_psd(self, segment_duration: float = 60.0) -> tuple[np.ndarray, np.ndarray]:
+    def summary(self) -> str:
+        """Human-readable multi-line summary [SI units named on each line]."""
+        d = self.to_dict()
+        verdict = "galloping-prone (dC_L/dalpha + C_D < 0)" if d["galloping_prone"] else "not galloping-prone"
+        lines = [
+            f"wind {d['mean_wind_speed_m_s']:g} m/s, I = {d['turbulence_intensity']:g}, spectra "
+            f"{d['spectrum']} (u) / {d['vertical_spectrum']} (w), components: {d['component']}",
+            f"mean load per metre: vertical {d['mean_vertical_load_N_m']:.4g} N/m, horizontal "
+            f"{d['mean_horizontal_load_N_m']:.4g} N/m; blow-off {d['blowoff_m']:.4g} m",
+            f"generalised mean force on x_c: {d['mean_generalised_force_N']:.4g} N "
+            f"(static shift {d['static_deflection_m']:.4g} m)",
+            f"SD of the turbulent generalised force: {d['generalised_force_sd_N']:.4g} N target, "
+            f"{d['generalised_force_sd_sample_N']:.4g} N in the generated series",
+            f"Den Hartog dC_L/dalpha + C_D = {d['den_hartog_parameter']:.4g}: {verdict}",
+            f"aerodynamic damping {d['aerodynamic_damping_N_s_m2']:.4g} N s/m^2, on x_c "
+            f"{d['modal_aerodynamic_damping_N_s_m']:.4g} N s/m; net c_c + c_aero = "
+            f"{d['net_modal_damping_N_s_m']:.4g} N s/m (zeta {d['net_damping_ratio']:.4g})"
+            + ("" if d["stable"] else " <= 0: UNSTABLE (galloping), linear model not valid"),
+            f"vortex shedding {d['vortex_shedding_frequency_Hz']:.4g} Hz (Re {d['reynolds_number']:.3g}); "
+            f"lock-in with f_n = {d['natural_frequency_Hz']:.4g} Hz at U = {d['lock_in_wind_speed_m_s']:.3g} m/s",
+        ]
+        return "\n".join(lines)
+
+    def welch_psd(self, segment_duration: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Welch estimate of the PSD of Q'(t) (Hann, no overlap), ([Hz], [N^2/Hz]).
 
         Parameters
         ----------
-        segment_duration : float
-            Segment length [s] (capped at the record length).
+        segment_duration : float, optional
+            Segment length [s]; default min(60 s, record / 8), at least 16 samples.
         """
         from scipy import signal
 
-        nper = int(min(self.time.size, max(16, round(segment_duration / self.time_step))))
+        record = self.time.size * self.time_step
+        seg = min(60.0, record / 8) if segment_duration is None else segment_duration
+        nper = int(min(self.time.size, max(16, round(seg / self.time_step))))
         return signal.welch(self.turbulent_generalised_force, fs=1.0 / self.time_step, window="hann", nperseg=nper, noverlap=0)
 
     def to_xarray(self):
@@ -418,8 +443,7 @@ class WindLoad:
 
         f_grid = rfft_frequencies(self.time.size, self.time_step)[1:]
         f_w, p_w = self.welch_psd()
-        summary = self.summary()
-        attrs = {k: (int(v) if isinstance(v, bool) else ("none" if v is None else v)) for k, v in summary.items()}
+        attrs = {k: (int(v) if isinstance(v, bool) else ("none" if v is None else v)) for k, v in self.to_dict().items()}
         attrs["title"] = "pantodyn wind load on the ROM coordinate x_c (paper Eq. 4, Section 3.1)"
         ds = xr.Dataset(
             {

@@ -212,6 +212,19 @@ class ContactWireMode(ParameterSet):
         "zeta = 0.005, the EN 50318 reference modal damping ratio; the paper gives none)",
     )
 
+    @classmethod
+    def from_rom(cls, params, **geometry: Any) -> "ContactWireMode":
+        """Mode with the modal mass, stiffness and damping of ROM parameters.
+
+        Parameters
+        ----------
+        params : pantodyn.rom.ROMParameters
+            Anything with attributes ``m_c`` [kg], ``k_c`` [N/m], ``c_c`` [N s/m].
+        **geometry
+            ``span_length`` [m], ``tension`` [N], ``measurement_position`` [-].
+        """
+        return cls(modal_mass=params.m_c, modal_stiffness=params.k_c, modal_damping=params.c_c, **geometry)
+
     @property
     def natural_frequency(self) -> float:
         """Undamped natural frequency f_n = sqrt(k_c / m_c) / (2 pi) [Hz]."""
