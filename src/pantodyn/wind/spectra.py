@@ -46,7 +46,7 @@ from pantodyn.errors import ParameterError
 EN1991_TERRAIN = ((0.003, 1.0), (0.01, 1.0), (0.05, 2.0), (0.3, 5.0), (1.0, 10.0))
 
 #: Analytic integral of Kaimal's vertical form int_0^inf 2 / (1 + 5.3 n^(5/3)) dn
-#: = 2 5.3^(-3/5) (3 pi / 5) / sin(3 pi / 5) = 1.4558 (sigma_w^2 / u*^2 implied by the form).
+#: = 2 5.3^(-3/5) (3 pi / 5) / sin(3 pi / 5) = 1.4573 (sigma_w^2 / u*^2 implied by the form).
 KAIMAL_VERTICAL_INTEGRAL = 2 * 5.3 ** (-0.6) * (0.6 * math.pi) / math.sin(0.6 * math.pi)
 
 #: Davenport's form f S / (kappa U10^2) = 4 x^2 / (1 + x^2)^(4/3) integrates to
@@ -165,7 +165,7 @@ def von_karman_spectrum(frequency, mean_wind_speed, std, height, roughness_lengt
 
     f S / sigma^2 = 4 f_L / (1 + 70.8 f_L^2)^(5/6), f_L = f L_u / U with L_u = L(z) of
     EN 1991-1-4 Eq. (B.1). Analytic integral 4 sqrt(pi) Gamma(1/3) / (2 Gamma(5/6) sqrt(70.8))
-    = 0.99988 (70.8 is the rounded 70.78 of the exact normalisation).
+    = 0.99986 (70.8 is the rounded 70.78 of the exact normalisation).
 
     Parameters
     ----------
@@ -223,8 +223,8 @@ def kaimal_vertical_spectrum(frequency, mean_wind_speed, std, height, roughness_
     """Vertical Kaimal spectrum (Kaimal et al. 1972, neutral surface layer) [m^2/s^2/Hz].
 
     Published: f S_w / u*^2 = 2 n / (1 + 5.3 n^(5/3)), n = f z / U. Its integral is
-    :data:`KAIMAL_VERTICAL_INTEGRAL` = 1.4558 u*^2; normalised explicitly here:
-    f S_w / sigma_w^2 = (2 / 1.4558) n / (1 + 5.3 n^(5/3)).
+    :data:`KAIMAL_VERTICAL_INTEGRAL` = 1.4573 u*^2; normalised explicitly here:
+    f S_w / sigma_w^2 = (2 / 1.4573) n / (1 + 5.3 n^(5/3)).
 
     Parameters
     ----------
@@ -251,7 +251,7 @@ def von_karman_vertical_spectrum(frequency, mean_wind_speed, std, height, roughn
     """Vertical von Karman spectrum [m^2/s^2/Hz] (ESDU 85020 form).
 
     f S_w / sigma_w^2 = 4 f_w (1 + 755.2 f_w^2) / (1 + 283.2 f_w^2)^(11/6), f_w = f L_w / U,
-    L_w from :func:`vertical_length_scale`. Analytic integral 0.99981.
+    L_w from :func:`vertical_length_scale`. Analytic integral 0.99986.
 
     Parameters
     ----------
