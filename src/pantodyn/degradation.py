@@ -274,6 +274,10 @@ class DegradationHistory(ParameterSet):
         out = 100.0 * (1.0 - k / self.initial_stiffness_value)
         return float(out) if out.ndim == 0 else out
 
+    def breakpoints(self) -> np.ndarray:
+        """Times where k(t) is not smooth (kinks), for the quadrature of R(t) [s]; none here."""
+        return np.empty(0)
+
     def with_acceleration(self, acceleration_factor: float) -> "DegradationHistory":
         """Copy of this history with another acceleration factor [-] (validated)."""
         return self.replace(acceleration_factor=acceleration_factor)
@@ -325,6 +329,11 @@ class LinearDegradation(DegradationHistory):
             acceleration_factor=acceleration_factor,
         )
 
+    def breakpoints(self) -> np.ndarray:
+        """Time at which the loss reaches the cap ``max_loss`` (a kink of k(t)) [s]."""
+        rate = self.loss_rate * self.acceleration_factor
+        return np.array([self.max_loss / rate]) if rate > 0 else np.empty(0)
+
     def _stiffness_at_age(self, age):
         loss = np.minimum(self.loss_rate * np.asarray(age), self.max_loss)
         return self.initial_stiffness * (1.0 - loss / 100.0)
@@ -375,6 +384,12 @@ class TabulatedDegradation(DegradationHistory):
         if t[0] != 0.0 or np.any(np.diff(t) <= 0):
             raise ParameterError("time: must start at 0 and be strictly increasing [s]")
         _check_range(k, "stiffness_table", "N/m", gt=0)
+
+    def breakpoints(self) -> np.ndarray:
+        """Times of the interior table samples, where k(t) has kinks (ages / AF) [s]."""
+        if self.acceleration_factor == 0:
+            return np.empty(0)
+        return np.asarray(self.time[1:-1], dtype=float) / self.acceleration_factor
 
     def _stiffness_at_age(self, age):
         age = np.asarray(age, dtype=float)

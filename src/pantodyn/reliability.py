@@ -248,6 +248,7 @@ def reliability_function(
     *,
     subintervals: int = 1024,
     nodes: int = 8,
+    breakpoints=None,
 ) -> ReliabilityResult:
     """Reliability over time with a stiffness-dependent failure rate (paper Eq. 12).
 
@@ -258,8 +259,11 @@ def reliability_function(
     the pieces are summed cumulatively, so no interpolation error enters. The rule is
     repeated with half as many subintervals; the largest difference in H is reported as
     ``quadrature_error`` (it bounds the error of the coarse rule and so, conservatively, of
-    the reported fine one). Smooth integrands reach round-off (~1e-15); a kink (capped
-    linear history, tabulated data) lowers the order locally, which the estimate shows.
+    the reported fine one). Smooth integrands reach round-off (~1e-15). Kinks of the
+    integrand lower the order locally, so they are made subinterval edges: the history's own
+    ``breakpoints()`` (cap of a linear history, interior samples of a table) and any
+    ``breakpoints`` given here. An undeclared kink is seen by the error estimate only if it
+    lies between Gauss points; one within the outermost ~2 % of a subinterval is not.
 
     Parameters
     ----------
@@ -277,6 +281,8 @@ def reliability_function(
         Approximate total number of subintervals of the fine rule (>= 2) [-].
     nodes : int
         Gauss-Legendre points per subinterval, 1..20 [-].
+    breakpoints : array, optional
+        Extra times where the failure rate or the stiffness has a kink or jump [s].
 
     Returns
     -------
@@ -299,25 +305,34 @@ def reliability_function(
             raise ParameterError("failure_rate: returned a negative or non-finite value; allowed range [0, inf) [1/s]")
         return r, k
 
+    kinks = [np.asarray(breakpoints, dtype=float).ravel()] if breakpoints is not None else []
+    if hasattr(stiffness, "breakpoints") and callable(stiffness.breakpoints):
+        kinks.append(np.asarray(stiffness.breakpoints(), dtype=float).ravel())
+    kinks = np.concatenate(kinks) if kinks else np.empty(0)
+    kinks = kinks[np.isfinite(kinks) & (kinks > 0) & (kinks < t_out[-1])]
+    # integration segments: output times plus kinks; H is read back at the output times
+    edges_all = np.union1d(t_out, kinks)
+    out_index = np.searchsorted(edges_all, t_out)
+
     x_gl, w_gl = np.polynomial.legendre.leggauss(nodes)
-    widths = np.diff(t_out)
-    n_intervals = widths.size
-    per_interval = max(2, 2 * math.ceil(subintervals / (2 * n_intervals)))  # even, so halving is exact
+    widths = np.diff(edges_all)
+    n_segments = widths.size
+    per_segment = max(2, 2 * math.ceil(subintervals / (2 * n_segments)))  # even, so halving is exact
 
     def cumulative(m: int) -> np.ndarray:
-        # sub-interval edges inside each output interval: shape (n_intervals, m + 1)
-        edges = t_out[:-1, None] + widths[:, None] * np.linspace(0.0, 1.0, m + 1)[None, :]
+        # subinterval edges inside each segment: shape (n_segments, m + 1)
+        edges = edges_all[:-1, None] + widths[:, None] * np.linspace(0.0, 1.0, m + 1)[None, :]
         left, h = edges[:, :-1], np.diff(edges, axis=1)
         pts = left[..., None] + 0.5 * h[..., None] * (x_gl + 1.0)
         r, _ = rate(pts.reshape(-1))
         pieces = (0.5 * h[..., None] * w_gl * r.reshape(pts.shape)).sum(axis=(1, 2))
-        return np.concatenate(([0.0], np.cumsum(pieces)))
+        return np.concatenate(([0.0], np.cumsum(pieces)))[out_index]
 
-    hazard = cumulative(per_interval)
-    coarse = cumulative(per_interval // 2)
+    hazard = cumulative(per_segment)
+    coarse = cumulative(per_segment // 2)
     error = float(np.max(np.abs(hazard - coarse)))
     rate_out, k_out = rate(t_out)
-    n_eval = n_intervals * nodes * (per_interval + per_interval // 2) + t_out.size
+    n_eval = n_segments * nodes * (per_segment + per_segment // 2) + t_out.size
     return ReliabilityResult(
         time=t_out,
         reliability=np.exp(-hazard),

@@ -19,7 +19,7 @@ import math
 
 import click
 
-from pantodyn.cli._common import echo_json, output_dir, print_table
+from pantodyn.cli._common import _jsonable, echo_json, output_dir, print_table
 from pantodyn.errors import ParameterError
 
 
@@ -109,6 +109,9 @@ def curve(lambda0, beta, stiffness, stiffness_loss, history, horizon, points, ma
         raise ParameterError(f"--points = {points!r}: out of range; allowed range [2, inf)")
     if current is not None and acceleration_factor is not None:
         raise ParameterError("--acceleration-factor and --current: give one of them (--current derives the factor)")
+    for loss in stiffness_loss:
+        if not (math.isfinite(loss) and 0 <= loss < 100):
+            raise ParameterError(f"--stiffness-loss = {loss!r}: out of range; allowed range [0, 100) [%]")
     rate = PowerLawFailureRate(base_failure_rate=lambda0, exponent=beta, reference_stiffness=stiffness)
     histories = [
         degradation_history(history, initial_stiffness=stiffness, final_loss=loss, duration=horizon)
@@ -169,7 +172,7 @@ def curve(lambda0, beta, stiffness, stiffness_loss, history, horizon, points, ma
              "failure_rate_per_s": res.failure_rate.tolist(), "stiffness_N_per_m": res.stiffness.tolist()}
             for row, res in zip(rows, results)
         ]
-        write_json(full, out_path / "reliability_curve.json")
+        write_json(_jsonable(full), out_path / "reliability_curve.json")
         for loss, res in zip(stiffness_loss, results):
             res.to_netcdf(out_path / f"reliability_curve_loss{loss:g}.nc")
         write_figure(_curve_figure(stiffness_loss, results, history), out_path / "reliability_curve.png")
@@ -291,7 +294,7 @@ def limit_state(limit_state_name, mean_force, mean_force_cov, force_sd, force_sd
     if out_path is not None:
         from pantodyn.io import write_json
 
-        write_json(document, out_path / "limit_state.json")
+        write_json(_jsonable(document), out_path / "limit_state.json")
     if as_json:
         echo_json(document)
         return
@@ -349,7 +352,7 @@ def thermal(current, max_temperature, wind_speed, air_temperature, solar_radiati
     if out_path is not None:
         from pantodyn.io import write_json
 
-        write_json(document, out_path / "thermal.json")
+        write_json(_jsonable(document), out_path / "thermal.json")
     if as_json:
         echo_json(document)
         return
