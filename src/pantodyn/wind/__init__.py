@@ -11,7 +11,7 @@ Layers (CONTRIBUTING.md):
    vortex shedding, admittance filter, mode integrals);
 2. parameter objects: :class:`WindParameters`, :class:`ContactWireMode`;
 3. orchestrator: :func:`wind_load` -> :class:`WindLoad` (``summary()``, ``to_netcdf()``,
-   ``plot()``, ``wind_force()``); :func:`generalised_wind_force` samples Q_w on a ROM time
+   ``plot()``, ``wind_force()``) in :mod:`~pantodyn.wind.result`; :func:`generalised_wind_force` samples Q_w on a ROM time
    grid, :func:`nodal_wind_forces` gives nodal forces for the finite-element wire.
 
 See docs/wind.md for the model, formulas, sources and assumptions.
@@ -44,15 +44,15 @@ from pantodyn.wind.generation import (
     markov_chain_coefficients,
     rfft_frequencies,
 )
-from pantodyn.wind.load import (
-    WindLoad,
+from pantodyn.wind.forcing import (
     generalised_buffeting_psd,
     generalised_wind_force,
+    net_modal_damping,
     nodal_wind_forces,
     tributary_lengths,
-    wind_load,
     wire_response_sd,
 )
+from pantodyn.wind.result import WindLoad, wind_load
 from pantodyn.wind.parameters import (
     ALONG_WIND_SPECTRA,
     COMPONENTS,
