@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
+from threadpoolctl import threadpool_limits
 
 from pantodyn.errors import ParameterError
 from pantodyn.indicators import ContactForceIndicators, contact_force_indicators
@@ -137,6 +138,8 @@ class ROMResult:
         fs = 1.0 / (t[1] - t[0])
         f, pxx = signal.welch(force - force.mean(), fs=fs, nperseg=min(force.size, int(20 * fs)))
         ax_f.semilogy(f[1:], pxx[1:], lw=0.8)
+        if pxx[1:].max() > 0:
+            ax_f.set_ylim(pxx[1:].max() * 1e-9, pxx[1:].max() * 5)
         ax_f.set_xlim(0, min(50.0, fs / 2))
         ax_f.set_xlabel("frequency [Hz]")
         ax_f.set_ylabel("PSD of F_int [N$^2$/Hz]")
@@ -237,6 +240,20 @@ def simulate(
     -------
     ROMResult
     """
+    # Every matrix here is 4x4 or 8x8: BLAS threads only add synchronisation stalls
+    # (measured: milliseconds per small expm on a loaded 2-core machine).
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _simulate(params, scenario, wind_force=wind_force, height_profile=height_profile)
+
+
+def _simulate(
+    params: ROMParameters,
+    scenario: Scenario | None = None,
+    *,
+    wind_force: WindForce = None,
+    height_profile: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> ROMResult:
+    """Implementation of :func:`simulate` (same arguments)."""
     scenario = scenario or Scenario()
     start = _time.perf_counter()
     time, dt, M = _time_grid(scenario)
@@ -271,7 +288,13 @@ def simulate(
             phi, gam = magnus_transition(a1, a2, b, tau)
             return phi @ z + gam @ u_k
 
-        return Branch(Phi=Phi, g=g, substep=substep)
+        def generator(t, h):
+            a, b = state_matrices(params, k_of_t(t + 0.5 * h), in_contact)
+            X = np.zeros((8, 8))
+            X[:4, :4], X[:4, 4:] = a, b
+            return X
+
+        return Branch(Phi=Phi, g=g, substep=substep, generator=generator, time_invariant=not scenario.time_varying)
 
     C_F, D_F = contact_force_map(params)
     C_d, D_d = penetration_map()
@@ -279,8 +302,9 @@ def simulate(
     def switching(z, uu):
         return np.minimum(z @ C_F + uu @ D_F, params.k_int * (z @ C_d + uu @ D_d))
 
-    u_static = u[0].copy()
-    u_static[3] = 0.0
+    # start from the static equilibrium under the loads at t = 0 (causal: a later change of
+    # the input is a transient the analysis window can exclude)
+    u_static = np.array([u[0, 0], params.F_up, u[0, 2], 0.0])
     z0, contact0 = static_equilibrium(params, float(k_of_t(0.0)), u_static)
     unilateral = scenario.contact_law == "unilateral"
     if not unilateral:

@@ -51,10 +51,22 @@ def magnus_transition(A1, A2, B, dt):
     z(t + dt) = Phi z(t) + Gamma u.
     """
     dt = np.asarray(dt, dtype=float)[..., None, None]
-    X1, X2 = _augmented(A1, B), _augmented(A2, B)
+    # Diagonal similarity scaling (velocities by w = sqrt(max stiffness/mass), inputs to the
+    # same magnitude) keeps ||X dt|| near w dt, so expm needs no squaring steps; the result
+    # is transformed back exactly.
+    w = float(np.sqrt(max(np.abs(A1[..., 2:, :2]).max(), np.abs(A2[..., 2:, :2]).max(), 1e-30)))
+    S = np.array([1.0, 1.0, w, w])
+    scale_A = S[None, :] / S[:, None]
+    Bs = B / S[:, None]
+    q = np.ones(B.shape[-1])
+    col = np.abs(Bs).max(axis=0)
+    q[col > 0] = w / col[col > 0]
+    X1, X2 = _augmented(A1 * scale_A, Bs * q), _augmented(A2 * scale_A, Bs * q)
     omega = 0.5 * dt * (X1 + X2) + (math.sqrt(3.0) / 12.0) * dt**2 * (X2 @ X1 - X1 @ X2)
     E = linalg.expm(omega)
-    return E[..., :N_STATES, :N_STATES], E[..., :N_STATES, N_STATES:]
+    Phi = E[..., :N_STATES, :N_STATES] / scale_A
+    Gamma = E[..., :N_STATES, N_STATES:] * S[:, None] / q
+    return Phi, Gamma
 
 
 def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int = 0) -> np.ndarray:
@@ -114,7 +126,9 @@ class Branch:
 
     Phi: np.ndarray  # (M, 4, 4) transition matrices of one period
     g: np.ndarray  # (N-1, 4) forced increments Gamma_k u_k
-    substep: object  # callable (t, tau, z, u) -> z(t + tau)
+    substep: object  # callable (t, tau, z, u) -> z(t + tau), exact (4th order if time-varying)
+    generator: object  # callable (t, h) -> augmented [[A, B], [0, 0]] at the middle of [t, t + h]
+    time_invariant: bool = True
 
 
 @dataclass
@@ -158,7 +172,7 @@ def solve_piecewise(
         return s <= 0.0 if mode else s > 0.0
 
     mode = in_contact0
-    k, window = 0, 256
+    k, window = 0, 32
     while k < N - 1:
         br = branches[mode]
         if crossed(mode, switching(z[k], u[k])):  # switch at a grid instant
@@ -185,7 +199,7 @@ def solve_piecewise(
             z[k + 1 : k + i_next + 1] = zz[1 : i_next + 1]
             state[k + 1 : k + i_next + 1] = mode
             k += i_next
-            window = 256
+            window = 32
             continue
         j = k + i_end  # the switch happens inside step j
         z[k + 1 : j + 1] = zz[1 : i_end + 1]
@@ -193,29 +207,74 @@ def solve_piecewise(
         z[j + 1], mode = _resolve_step(branches, switching, mode, time[j], dt, z[j], u[j], sol)
         state[j + 1] = mode
         k = j + 1
-        window = 256
+        window = 32
     state[-1] = mode if N > 1 else in_contact0
     return sol
 
 
+def _taylor_states(X: np.ndarray, z: np.ndarray, u: np.ndarray, h: float):
+    """Polynomial z(tau) = sum_n tau^n X^n [z; u] / n! of the held-input solution, tau <= h.
+
+    Returns a callable tau -> z(tau). With X frozen over the step it is the exact
+    exponential, truncated where (||X||_scaled h)^n / n! < 1e-17.
+    """
+    w = np.concatenate([z, u])
+    rate = float(np.sqrt(max(np.abs(X[2:N_STATES, :2]).max(), 1e-30))) * h + float(np.abs(X[:N_STATES, N_STATES:]).max() > 0)
+    terms, n, term_size = [w], 1, 1.0
+    while term_size > 1e-17 or n < 4:
+        w = X @ w / n
+        terms.append(w)
+        term_size *= max(rate, 1e-3) / n
+        n += 1
+        if n > 60:
+            break
+    coeffs = np.array(terms)[:, :N_STATES]  # (n_terms, 4)
+    powers = np.arange(coeffs.shape[0])
+
+    def states(tau):
+        return (tau ** powers) @ coeffs
+
+    return states
+
+
 def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
-    """Integrate one step containing switching instants; return end state and branch."""
+    """Integrate one step containing switching instants; return end state and branch.
+
+    The switching instant is first found on the Taylor polynomial of the step's exact
+    solution (cheap), then, for a time-varying branch, refined on the fourth-order Magnus
+    sub-step within a narrow bracket.
+    """
     t, z_cur, remaining = t0, z_start, dt
+    xtol = 1e-13 * dt
     for _ in range(_MAX_SWITCHES_PER_STEP):
         br = branches[mode]
+        poly = _taylor_states(br.generator(t, remaining), z_cur, u_k, remaining)
+        # time-invariant: the polynomial is the exact solution; else the Magnus sub-step
+        exact = poly if br.time_invariant else (lambda tau: br.substep(t, tau, z_cur, u_k))
 
-        def s_of(tau):
-            return float(switching(br.substep(t, tau, z_cur, u_k), u_k))
+        def s_exact(tau):
+            return float(switching(exact(tau), u_k))
 
-        s_end = s_of(remaining)
+        z_end = exact(remaining)
+        s_end = float(switching(z_end, u_k))
         if not (s_end <= 0.0 if mode else s_end > 0.0):
-            return br.substep(t, remaining, z_cur, u_k), mode
-        if mode:  # leaving contact: s > 0 at tau = 0, s <= 0 at the end
-            tau = optimize.brentq(s_of, 0.0, remaining, xtol=1e-14 * dt, rtol=4 * np.finfo(float).eps)
-        else:  # entering contact: s <= 0 at tau = 0 (up to round-off), s > 0 at the end
-            s0 = s_of(0.0)
-            tau = 0.0 if s0 > 0 else optimize.brentq(s_of, 0.0, remaining, xtol=1e-14 * dt, rtol=4 * np.finfo(float).eps)
-        z_cur = br.substep(t, tau, z_cur, u_k)
+            return z_end, mode
+        s0 = float(switching(z_cur, u_k))
+        if not mode and s0 > 0:  # round-off at a switch: already in contact
+            tau = 0.0
+        else:
+            s_poly = lambda tau: float(switching(poly(tau), u_k))
+            if s_poly(remaining) * s0 <= 0:
+                tau = optimize.brentq(s_poly, 0.0, remaining, xtol=xtol)
+            else:
+                tau = optimize.brentq(s_exact, 0.0, remaining, xtol=xtol)
+            if not br.time_invariant:
+                h = 1e-3 * remaining
+                lo, hi = max(tau - h, 0.0), min(tau + h, remaining)
+                f_lo, f_hi = s_exact(lo) if lo > 0 else s0, s_exact(hi) if hi < remaining else s_end
+                bracket = (lo, hi) if f_lo * f_hi <= 0 else (0.0, remaining)
+                tau = optimize.brentq(s_exact, *bracket, xtol=xtol)
+        z_cur = exact(tau)
         (sol.separation_times if mode else sol.recontact_times).append(t + tau)
         t, remaining, mode = t + tau, remaining - tau, not mode
         if remaining <= 1e-12 * dt:

@@ -1,0 +1,47 @@
+"""``pantodyn demo``: the one command that shows what pantodyn does, on embedded defaults."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from pantodyn.cli._common import output_dir, print_table
+
+#: Paper Table 2: stiffness loss [%] -> natural frequency omega_n [rad/s].
+PAPER_TABLE2_OMEGA = {0: 28.28, 10: 26.83, 20: 25.30, 30: 23.66}
+
+
+@click.command()
+@click.option("--out", "out", default="pantodyn-demo", show_default=True, type=click.Path(file_okay=False),
+              help="Folder for the demo's NetCDF, PNG and JSON files.")
+def demo(out):
+    """Paper-baseline ROM run and the Table 2 natural-frequency column."""
+    from pantodyn.cli.rom import indicator_rows
+    from pantodyn.io import write_json
+    from pantodyn.rom import simulate, uncoupled_natural_frequency
+    from pantodyn.rom.config import build_rom_inputs
+
+    out_dir = output_dir(out) or Path("pantodyn-demo")
+    params, scenario, base = build_rom_inputs("paper-baseline")
+
+    click.echo("== 1. Paper Table 2: natural frequency omega_n = sqrt(k_c / m_c) (Eq. 11) ==")
+    rows, table2 = [], []
+    for loss, paper in PAPER_TABLE2_OMEGA.items():
+        degraded = params.with_stiffness_loss(loss)
+        omega = uncoupled_natural_frequency(degraded)
+        rows.append([f"{loss}", f"{degraded.k_c:.0f}", f"{omega:.2f}", f"{paper:.2f}", f"{omega - paper:+.3f}"])
+        table2.append({"stiffness_loss_percent": loss, "k_c_N_per_m": degraded.k_c,
+                       "natural_frequency_rad_s": omega, "paper_natural_frequency_rad_s": paper})
+    print_table("", ["stiffness loss %", "k_c N/m", "omega_n rad/s", "paper rad/s", "difference"], rows)
+
+    click.echo(f"\n== 2. Reduced-order run, preset {base}: {scenario.speed * 3.6:.0f} km/h, "
+               f"{scenario.duration:g} s, {scenario.contact_law} contact ==")
+    result = simulate(params, scenario)
+    click.echo(result.summary())
+    print_table("", ["indicator", "value"], indicator_rows(result.indicators))
+    nc, png, js = out_dir / "rom_paper_baseline.nc", out_dir / "rom_paper_baseline.png", out_dir / "demo.json"
+    result.to_netcdf(nc)
+    result.save_plot(png)
+    write_json({"table2_natural_frequency": table2, "rom_paper_baseline": result.to_dict()}, js)
+    click.echo(f"\nwritten to {out_dir}/: {nc.name}, {png.name}, {js.name}")

@@ -1,0 +1,70 @@
+"""The shared contact-force indicator function against closed forms of known signals."""
+
+import numpy as np
+import pytest
+from scipy import special
+
+from pantodyn.errors import ParameterError
+from pantodyn.indicators import contact_force_indicators
+
+FS = 2000.0
+T = np.arange(0, 50.0, 1 / FS)
+
+
+def test_sinusoid_statistics_and_contact_loss_fraction():
+    mean, amp, f = 40.0, 80.0, 2.0
+    force = mean + amp * np.sin(2 * np.pi * f * T)
+    ind = contact_force_indicators(T, force)
+    # An integer number of periods sampled at 1000 points each: mean and RMS of the samples
+    # equal the continuous values to round-off (discrete orthogonality of the harmonics).
+    assert ind.mean_contact_force_N == pytest.approx(mean, abs=1e-9)
+    assert ind.contact_force_sd_N == pytest.approx(amp / np.sqrt(2), rel=1e-9)
+    assert ind.stat_max_N == pytest.approx(mean + 3 * amp / np.sqrt(2), rel=1e-9)
+    # Time fraction with F <= 0 of m + A sin: arccos(m/A)/pi; sampling resolves it to about
+    # one sample per crossing, i.e. 2 / 1000 of a period.
+    assert ind.p_contact_loss == pytest.approx(np.arccos(mean / amp) / np.pi, abs=2e-3)
+    assert ind.contact_loss_percent == pytest.approx(100 * ind.p_contact_loss)
+    assert ind.r_contact == pytest.approx(1 - ind.p_contact_loss)
+    # one loss event per period
+    assert ind.n_contact_loss_events == int(50 * f)
+    sd = amp / np.sqrt(2)
+    assert ind.p_contact_loss_gaussian == pytest.approx(special.ndtr(-mean / sd), rel=1e-6)
+    assert ind.actual_min_N == pytest.approx(mean - amp, abs=1e-3)
+
+
+def test_lowpass_keeps_the_assessment_band_and_removes_the_rest():
+    force = 100 + 10 * np.sin(2 * np.pi * 5 * T) + 10 * np.sin(2 * np.pi * 80 * T)
+    ind = contact_force_indicators(T, force, lowpass_hz=20.0, window=(5.0, 45.0))
+    # The zero-phase 4th-order Butterworth run twice has |H|^2: at 5 Hz 1 - 6e-5, at 80 Hz
+    # 2.3e-10, so the SD equals the 5 Hz component's 10/sqrt(2) within 0.1 %.
+    assert ind.contact_force_sd_N == pytest.approx(10 / np.sqrt(2), rel=1e-3)
+    assert ind.mean_contact_force_N == pytest.approx(100, abs=1e-3)
+    assert ind.duration_s == pytest.approx(40.0, abs=1 / FS)
+
+
+def test_gaussian_signal_time_fraction_matches_closed_form():
+    rng = np.random.default_rng(3)
+    force = 25 + 12 * rng.standard_normal(T.size)
+    ind = contact_force_indicators(T, force)
+    p = special.ndtr(-25 / 12)
+    # independent samples: binomial standard error sqrt(p(1-p)/n); 4 standard errors
+    assert abs(ind.p_contact_loss - p) < 4 * np.sqrt(p * (1 - p) / T.size)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"window": (60.0, 70.0)}, "window"),
+        ({"lowpass_hz": 5000.0}, "lowpass_hz"),
+    ],
+)
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        contact_force_indicators(T, np.ones_like(T), **kwargs)
+
+
+def test_non_finite_force_rejected():
+    f = np.ones_like(T)
+    f[10] = np.nan
+    with pytest.raises(ParameterError, match="finite"):
+        contact_force_indicators(T, f)

@@ -1,0 +1,224 @@
+"""Physics of the two-coordinate model: equilibrium, closed forms, independent solves,
+stochastic response against the Lyapunov equation, unilateral contact and energy."""
+
+import numpy as np
+import pytest
+from scipy import integrate, linalg
+
+from pantodyn.rom import (
+    ROMParameters,
+    Scenario,
+    contact_force_sd_from_psd,
+    coupled_modes,
+    simulate,
+    stationary_response_white_noise,
+)
+from pantodyn.rom.model import contact_force_map, state_matrices
+from pantodyn.rom.time_domain import magnus_transition
+
+
+def quiet(scenario, **changes):
+    """The baseline scenario with every excitation switched off."""
+    base = dict(stiffness_variation=0.0, dropper_harmonic=0.0, presag=0.0, irregularity_rms=0.0, analysis_start=0.0)
+    return scenario.replace(**{**base, **changes})
+
+
+@pytest.mark.parametrize("law", ["bilateral", "unilateral"])
+def test_static_equilibrium_holds(baseline, law):
+    params, scenario = baseline
+    params = params.replace(k_p=0.0)
+    result = simulate(params, quiet(scenario, duration=10.0, contact_law=law))
+    # The run starts at the static equilibrium and the step is the exact matrix exponential,
+    # so the state may drift only by round-off (1e-12 relative over 10^4 steps).
+    assert np.allclose(result.contact_force, params.F_up, rtol=1e-10)
+    assert np.allclose(result.dataset["x_c"], params.F_up / params.k_c, rtol=1e-10)
+
+
+def test_coupled_undamped_frequencies_closed_form(baseline):
+    params, _ = baseline
+    p = params
+    # 2-DOF characteristic equation det(K - w^2 M) = 0: a quadratic in w^2.
+    a = p.m_c * p.m_p
+    b = -(p.m_c * (p.k_p + p.k_int) + p.m_p * (p.k_c + p.k_int))
+    c = (p.k_c + p.k_int) * (p.k_p + p.k_int) - p.k_int**2
+    roots = np.sort(np.roots([a, b, c]).real)
+    assert np.allclose(coupled_modes(p).undamped_frequencies_rad_s, np.sqrt(roots), rtol=1e-12)
+
+
+def test_sdof_limit_step_response(baseline):
+    """Rigid contact and a negligible pantograph mass reduce Eqs. (4)-(6) to one oscillator."""
+    params, scenario = baseline
+    p = params.replace(m_p=1e-4, c_p=0.0, k_p=0.0, k_int=1e7, c_int=0.0)
+    q0, t_s = 35.0, 0.5
+    step = lambda t: np.where(t >= t_s - 1e-9, q0, 0.0)
+    result = simulate(p, quiet(scenario, duration=3.0, time_step=1e-3), wind_force=step)
+    t = result.time
+    wn = np.sqrt(p.k_c / p.m_c)
+    zeta = p.c_c / (2 * np.sqrt(p.k_c * p.m_c))
+    wd = wn * np.sqrt(1 - zeta**2)
+    # the run starts at rest under F_up (Q_w(0) = 0); the step to F_up + q0 at t_s is held
+    # exactly by the zero-order hold: x = x1 + (x0 - x1) h(t - t_s), h the SDOF free decay
+    x0, x1 = p.F_up / p.k_c, (p.F_up + q0) / p.k_c
+    tau = np.clip(t - t_s, 0, None)
+    h = np.exp(-zeta * wn * tau) * (np.cos(wd * tau) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * tau))
+    x = np.where(t < t_s, x0, x1 + (x0 - x1) * h)
+    # The model differs from the SDOF oscillator by the head mass (m_p/m_c ~ 7e-5) and the
+    # contact compliance (k_c/k_int ~ 1e-4): relative deviation must stay below 1e-3.
+    assert np.max(np.abs(result.dataset["x_c"].values - x)) < 1e-3 * np.max(np.abs(x))
+
+
+def test_moving_stiffness_against_independent_ode_solve(baseline):
+    params, scenario = baseline
+    sc = quiet(scenario, stiffness_variation=0.3, dropper_harmonic=0.1, duration=4.0, time_step=1e-3, speed=300 / 3.6)
+    result = simulate(params, sc)
+    A_of = lambda t: state_matrices(params, params.k_c * (1 + 0.3 * np.cos(2 * np.pi * sc.speed * t / 60) + 0.1 * np.cos(8 * 2 * np.pi * sc.speed * t / 60)))[0]
+    _, B = state_matrices(params, params.k_c)
+    u = np.array([0, params.F_up, 0, 0])
+    z0 = result.dataset[["x_c", "x_p", "v_c", "v_p"]].to_array().values[:, 0]
+    ref = integrate.solve_ivp(lambda t, z: A_of(t) @ z + B @ u, (0, result.time[-1]), z0, method="DOP853",
+                              rtol=1e-12, atol=1e-14, t_eval=result.time)
+    C, D = contact_force_map(params)
+    f_ref = C @ ref.y + D @ u
+    # Fourth-order Magnus with 1 ms steps against a 1e-12 tolerance Runge-Kutta solution:
+    # the local error (dt w)^5 / 720 with w ~ 200 rad/s is ~4e-7 of the oscillation, so the
+    # force may differ by ~1e-4 N; 1e-3 N leaves margin and is 1e-5 of F_up.
+    assert np.max(np.abs(result.contact_force - f_ref)) < 1e-3
+
+
+def test_magnus_integrator_is_fourth_order(baseline):
+    params, scenario = baseline
+    sc = quiet(scenario, stiffness_variation=0.5, speed=100.0, span_length=10.0, duration=1.0)
+    finals = {}
+    for dt in [4e-3, 2e-3, 1e-3, 5e-4, 1.25e-4]:
+        r = simulate(params, sc.replace(time_step=dt))
+        finals[dt] = r.dataset["x_c"].values[-1]
+    errs = [abs(finals[dt] - finals[1.25e-4]) for dt in (4e-3, 2e-3, 1e-3)]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    # Theory: global order 4. Observed orders on halving must lie within 4 +/- 0.5 (the finest
+    # reference carries 1/256 of the coarsest error, so it does not bias the estimate).
+    assert np.all(np.abs(orders - 4) < 0.5), orders
+
+
+def test_white_noise_sd_matches_lyapunov_within_sampling_error(baseline):
+    params, scenario = baseline
+    G0, dt, duration = 4.0, 1e-3, 2000.0
+    n = int(round(duration / dt)) + 1
+    noise = np.random.default_rng(7).standard_normal(n) * np.sqrt(G0 / (2 * dt))
+    result = simulate(params, quiet(scenario, duration=duration, time_step=dt, analysis_start=20.0), wind_force=noise)
+    sd_td = result.indicators.contact_force_sd_N
+    lyap = stationary_response_white_noise(params, G0)
+    # Sampling error of a variance estimate from a record of length T of a Gaussian process:
+    # Var(s^2) ~ (2/T) int R^2 dtau = (4/T) C X C^T with A X + X A^T + P C^T C P = 0.
+    A, _ = state_matrices(params, params.k_c)
+    C, _ = contact_force_map(params)
+    P = lyap.covariance
+    X = linalg.solve_continuous_lyapunov(A, -np.outer(P @ C, P @ C))
+    T = duration - 20.0
+    se_var = np.sqrt(4 * (C @ X @ C) / T)
+    se_sd = 0.5 * se_var / lyap.contact_force_sd_N
+    # bias of the zero-order-hold white noise (held over each step): exact discrete Lyapunov
+    Phi, Gam = magnus_transition(A, A, state_matrices(params, params.k_c)[1], dt)
+    g = Gam[:, 0]
+    Pd = linalg.solve_discrete_lyapunov(Phi, np.outer(g, g) * G0 / (2 * dt))
+    bias = np.sqrt(C @ Pd @ C) - lyap.contact_force_sd_N
+    assert abs(bias) < 0.5 * se_sd  # the discretisation is not what the comparison measures
+    assert abs(sd_td - lyap.contact_force_sd_N) < 4 * se_sd, (sd_td, lyap.contact_force_sd_N, se_sd)
+
+
+def test_spectral_integration_matches_long_time_domain_run(baseline):
+    params, scenario = baseline
+    dt, duration = 1e-3, 1200.0
+    t = np.arange(int(round(duration / dt)) + 1) * dt
+    f_lo, f_hi, G = 0.5, 8.0, 3.0  # band-limited one-sided PSD [N^2/Hz]
+    # spectral representation by inverse FFT: harmonics k / T with amplitude sqrt(2 G df)
+    n_fft = t.size - 1
+    df = 1.0 / (n_fft * dt)
+    k = np.arange(n_fft // 2 + 1)
+    band = (k * df >= f_lo) & (k * df < f_hi)
+    phases = np.random.default_rng(11).uniform(0, 2 * np.pi, k.size)
+    spectrum = np.where(band, np.sqrt(2 * G * df) * n_fft / 2 * np.exp(1j * phases), 0)
+    force = np.fft.irfft(spectrum, n_fft)
+    force = np.append(force, force[0])  # periodic over the record
+    result = simulate(params, quiet(scenario, duration=duration, time_step=dt, analysis_start=100.0), wind_force=force)
+    grid = np.linspace(f_lo, f_hi, 20001)
+    sd_spec = contact_force_sd_from_psd(params, grid, np.full_like(grid, G))
+    # The spectral-representation input has deterministic amplitudes, so the record's variance
+    # differs from the integral only through the finite window (cross terms of harmonics
+    # 1/T apart, ~1/sqrt(number of resonant harmonics) ~ 2 %) and the zero-order hold
+    # (sinc^2 at 8 Hz: 2e-4). 3 % bounds both.
+    assert result.indicators.contact_force_sd_N == pytest.approx(sd_spec, rel=0.03)
+
+
+def test_unilateral_equals_bilateral_while_in_contact(baseline):
+    params, scenario = baseline
+    bil = simulate(params, scenario.replace(duration=20.0))
+    uni = simulate(params, scenario.replace(duration=20.0, contact_law="unilateral"))
+    assert bil.indicators.actual_min_N > 0  # the premise: contact is never lost
+    # the same branch, the same exact steps: identical to round-off
+    assert np.allclose(uni.contact_force, bil.contact_force, rtol=0, atol=1e-9)
+    assert uni.separation_times == []
+
+
+def strong_wind(t):
+    """Resonant harmonic pull on the wire, strong enough to separate the bodies."""
+    return 120.0 * np.sin(2 * np.pi * 1.9 * t)
+
+
+def test_unilateral_separates_and_recontacts(baseline):
+    params, scenario = baseline
+    result = simulate(params, quiet(scenario, duration=20.0, contact_law="unilateral"), wind_force=strong_wind)
+    ind = result.indicators
+    assert len(result.separation_times) >= 10
+    assert abs(len(result.separation_times) - len(result.recontact_times)) <= 1
+    assert ind.contact_loss_percent > 1.0
+    assert np.all(result.contact_force >= 0)  # unilateral: never tensile
+    # the bilateral model under the same load goes negative instead
+    bil = simulate(params, quiet(scenario, duration=20.0), wind_force=strong_wind)
+    assert bil.indicators.actual_min_N < 0
+
+
+def test_switching_instants_do_not_depend_on_the_time_step(baseline):
+    """Events are located, not stepped over: with a held (step) input every step is exact, so
+    the separation and re-contact instants must agree between 1 ms and 0.1 ms steps."""
+    params, scenario = baseline
+    times = {}
+    for dt in (1e-3, 1e-4):
+        r = simulate(params, quiet(scenario, duration=2.0, time_step=dt, contact_law="unilateral"),
+                     wind_force=lambda t: np.where(t >= 0.5 - 1e-9, 150.0, 0.0))
+        times[dt] = (np.array(r.separation_times), np.array(r.recontact_times))
+    assert times[1e-3][0].size >= 2
+    for a, b in zip(times[1e-3], times[1e-4]):
+        assert a.shape == b.shape
+        # Brent's method is run to 1e-14 dt; the instants agree to 1e-9 s (round-off of the
+        # repeated exponentials over 2000-20000 steps).
+        assert np.max(np.abs(a - b)) < 1e-9
+
+
+def test_unilateral_energy_balance_closes(baseline):
+    params, scenario = baseline
+    p = params.replace(c_int=0.0)  # pure penalty: no energy jump at separation
+    dt = 1e-4
+    result = simulate(p, quiet(scenario, duration=10.0, time_step=dt, contact_law="unilateral"), wind_force=strong_wind)
+    ds = result.dataset
+    xc, xp, vc, vp = (ds[k].values for k in ("x_c", "x_p", "v_c", "v_p"))
+    q = ds["wind_force"].values
+    contact = ds["in_contact"].values.astype(bool)
+    delta = xp - xc
+    energy = 0.5 * (p.m_c * vc**2 + p.m_p * vp**2 + p.k_c * xc**2 + p.k_p * xp**2) + 0.5 * p.k_int * np.where(contact, delta, 0) ** 2
+    # work of held forces is exact: force times displacement over each step
+    work = np.cumsum(np.concatenate([[0], q[:-1] * np.diff(xc) + p.F_up * np.diff(xp)]))
+    dissipated = integrate.cumulative_trapezoid(p.c_c * vc**2 + p.c_p * vp**2, dx=dt, initial=0)
+    residual = energy - energy[0] - work + dissipated
+    # trapezoidal dissipation on 1e-4 s steps: relative error ~ (w dt)^2 / 12 ~ 4e-6 per
+    # resonant cycle; the balance must close to 1e-4 of the work done.
+    assert len(result.separation_times) > 5
+    assert np.max(np.abs(residual)) < 1e-4 * np.max(np.abs(work))
+
+
+def test_reproducible_with_seed(baseline):
+    params, scenario = baseline
+    sc = scenario.replace(duration=5.0, analysis_start=0.0, irregularity_rms=0.005, seed=3)
+    a, b = simulate(params, sc), simulate(params, sc)
+    assert np.array_equal(a.contact_force, b.contact_force)
+    c = simulate(params, sc.replace(seed=4))
+    assert not np.array_equal(a.contact_force, c.contact_force)
