@@ -1021,10 +1021,23 @@ def sorm(
 
     Parameters
     ----------
+    limit_state : callable
+        ``g(x)`` as in :func:`monte_carlo` (failure for g <= 0).
+    inputs : mapping
+        ``{name: Distribution}``, independent inputs.
     formula : {"breitung", "hohenbichler", "tvedt"}
-        Formula reported as ``failure_probability``.
-    Others
-        As in :func:`form`.
+        Formula reported as ``failure_probability`` (all three are in the result).
+    start : mapping, optional
+        Starting point of the search in physical space (missing inputs: their mean).
+    optimizer : {"abdo-rackwitz", "cobyla", "sqp"}
+        OpenTURNS optimisation algorithm.
+    max_evaluations : int
+        Call budget of the optimiser.
+    relative_step : float
+        Finite-difference step of gradient and Hessian, as a fraction of each input's
+        standard deviation [-].
+    vectorized : bool
+        Whether g accepts arrays.
 
     Returns
     -------

@@ -27,7 +27,10 @@ def _missing_dependency(exc: ImportError) -> click.ClickException:
     return click.ClickException(str(exc))
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(
+    context_settings={"help_option_names": ["-h", "--help"]},
+    short_help="R(t), P_f by Monte Carlo/FORM/SORM, thermal AF",
+)
 def reliability() -> None:
     """Reliability indicators: R(t) (Eq. 12), P(g <= 0) (Eq. 13), thermal acceleration."""
 
@@ -71,7 +74,7 @@ def _thermal_objects(wind_speed, air_temperature, solar_radiation, activation_en
 # --------------------------------------------------------------------------------------------
 
 
-@reliability.command("curve")
+@reliability.command("curve", short_help="R(t) along a stiffness-degradation history (paper Eq 12)")
 @click.option("--lambda0", type=float, default=1e-3, show_default=True, help="Failure rate at k0 [1/s] (paper Table 2).")
 @click.option("--beta", type=float, default=1.0, show_default=True, help="Power-law exponent of lambda(k) [-].")
 @click.option("--stiffness", type=float, default=1200.0, show_default=True, help="Undegraded stiffness k0 [N/m].")
@@ -224,7 +227,7 @@ LIMIT_STATE_NOTE = (
 )
 
 
-@reliability.command("limit-state")
+@reliability.command("limit-state", short_help="P(g <= 0) of the contact-force margin (paper Eq 13)")
 @click.option(
     "--limit-state", "limit_state_name", type=click.Choice(["statistical-minimum"]), default="statistical-minimum",
     show_default=True, help="Limit state g (a ROM-based g will be added here).",
@@ -321,7 +324,7 @@ def limit_state(limit_state_name, mean_force, mean_force_cov, force_sd, force_sd
 # --------------------------------------------------------------------------------------------
 
 
-@reliability.command("thermal")
+@reliability.command("thermal", short_help="Contact-wire temperature, ampacity, Arrhenius factor")
 @click.option("--current", type=float, required=True, help="Current in the contact wire [A].")
 @click.option("--max-temperature", type=float, default=423.15, show_default=True, help="Temperature for the ampacity [K].")
 @_thermal_options
