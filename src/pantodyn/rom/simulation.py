@@ -264,12 +264,15 @@ def _simulate(
     position = v * time
 
     def k_of_t(t):
+        if not scenario.time_varying:
+            return np.full(np.shape(t), params.k_c)
         return params.k_c * stiffness_factor(
             v * t, scenario.span_length, scenario.stiffness_variation, scenario.dropper_harmonic, scenario.dropper_bays
         )
 
     y0, y0_rate = _height_input(scenario, position, height_profile)
-    u = np.column_stack([sample_wind_force(wind_force, time), np.full(n, params.F_up), y0, y0_rate])
+    u = np.empty((n, 4))
+    u[:, 0], u[:, 1], u[:, 2], u[:, 3] = sample_wind_force(wind_force, time), params.F_up, y0, y0_rate
 
     phase_times = np.arange(M) * dt
     step_phase = np.arange(n - 1) % M

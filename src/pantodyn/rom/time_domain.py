@@ -99,9 +99,11 @@ def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int
             z[k + 1] = Phi[k % M] @ z[k] + g[k]
         return z
     n_blocks = math.ceil(W / block)
-    G = np.zeros((n_blocks * block, n))
-    G[:W] = g
-    G = np.ascontiguousarray(G.reshape(n_blocks, block, n).transpose(1, 0, 2))  # (block, n_blocks, n)
+    G = np.zeros((block, n_blocks, n))  # G[j, b] = g[b * block + j]
+    full = W // block
+    G[:, :full] = g[: full * block].reshape(full, block, n).transpose(1, 0, 2)
+    if full < n_blocks:
+        G[: W - full * block, full] = g[full * block :]
     Y = np.empty((block + 1, n_blocks, n))  # forced response of every block from rest
     Y[0] = 0.0
     C = np.empty((block + 1, n, n))  # C[j] = Phi_{j-1} ... Phi_0
