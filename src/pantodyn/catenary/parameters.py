@@ -167,7 +167,7 @@ class FESettings(ParameterSet):
 
     element_length: float = quantity(0.5, unit="m", gt=0.01, le=2.0, description="Target finite-element length (intervals between supports/droppers are split evenly)")
     time_step: float = quantity(
-        0.002, unit="s", gt=0, le=MAX_TIME_STEP,
+        0.001, unit="s", gt=0, le=MAX_TIME_STEP,
         description=f"Time step; at most 1/({MIN_STEPS_PER_20HZ_PERIOD} x 20 Hz) so that the 20 Hz band is resolved",
     )
     spectral_radius: float = quantity(0.8, unit="-", ge=0, le=1, description="Generalised-alpha high-frequency spectral radius rho_inf")

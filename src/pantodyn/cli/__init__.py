@@ -28,6 +28,8 @@ COMMANDS = {
     "demo": "pantodyn.cli.demo:demo",
     "reliability": "pantodyn.cli.reliability:reliability",
     "wind": "pantodyn.cli.wind:wind",
+    "fe": "pantodyn.cli.fe:fe",
+    "modes": "pantodyn.cli.modes:modes",
 }
 
 
