@@ -60,7 +60,8 @@ def magnus_transition(A1, A2, B, dt):
     Bs = B / S[:, None]
     q = np.ones(B.shape[-1])
     col = np.abs(Bs).max(axis=0)
-    q[col > 0] = w / col[col > 0]
+    usable = col > 1e-150  # a column of denormal-size entries is left unscaled (no overflow)
+    q[usable] = w / col[usable]
     X1, X2 = _augmented(A1 * scale_A, Bs * q), _augmented(A2 * scale_A, Bs * q)
     omega = 0.5 * dt * (X1 + X2) + (math.sqrt(3.0) / 12.0) * dt**2 * (X2 @ X1 - X1 @ X2)
     E = linalg.expm(omega)
