@@ -1,0 +1,144 @@
+"""EN 50318:2002 validation of the FE model, 300 km/h figures, convergence, and the CLI.
+
+The 250 km/h run at the default (converged) settings is shared by the range tests through a
+module-scoped fixture; each run takes a few seconds.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from pantodyn.catenary.parameters import FESettings
+from pantodyn.catenary.postprocess import REFERENCE_KEYS
+from pantodyn.catenary.preset import load_fe_preset
+from pantodyn.catenary.simulation import run_preset
+from pantodyn.cli import main
+
+PRESET = "en50318-2002"
+
+#: Indicators the model misses with the preset as given (measured, see docs/validation.md):
+#: reported, not tuned. A strict xfail turns into a failure if a change brings them in range,
+#: so this list has to be revisited then.
+KNOWN_MISSES = {
+    "contact_force_sd_N": "model 32.2 N vs range [26, 31] N",
+    "stat_max_N": "model 216.0 N vs range [190, 210] N (follows from sigma)",
+    "max_uplift_at_support_mm": "model 43.3 mm vs range [48, 55] mm",
+}
+
+
+@pytest.fixture(scope="module")
+def run250():
+    return run_preset(PRESET, 250.0)
+
+
+@pytest.fixture(scope="module")
+def run300():
+    return run_preset(PRESET, 300.0)
+
+
+def test_preset_has_ranges_and_provenance():
+    pr = load_fe_preset(PRESET)
+    ranges = pr.ranges_at(250.0)
+    assert set(ranges) == set(REFERENCE_KEYS)
+    prov = pr.preset.provenance
+    # every value of the model sections carries a provenance string
+    for section in ("catenary", "contact", "pantograph", "results_250_kmh"):
+        assert all(prov[section][k] for k in pr.preset.sections[section])
+    assert pr.ranges_at(300.0) == {}
+
+
+@pytest.mark.parametrize("key", REFERENCE_KEYS)
+def test_en50318_250_kmh_indicator_inside_reference_range(run250, key):
+    if key in KNOWN_MISSES:
+        pytest.xfail(reason=KNOWN_MISSES[key])
+    value = run250.values()[key]
+    low, high = run250.reference_ranges[key]
+    assert low <= value <= high
+
+
+@pytest.mark.parametrize("key", sorted(KNOWN_MISSES))
+def test_en50318_known_misses_are_still_missed(run250, key):
+    # keeps the honest record up to date: if a model change moves one into its range, this
+    # fails and KNOWN_MISSES (and docs/validation.md) must be updated
+    value = run250.values()[key]
+    low, high = run250.reference_ranges[key]
+    assert not (low <= value <= high)
+
+
+def test_300_kmh_dropper_slackening_counted(run300, run250):
+    # dropper slackening really happens and is counted; it is more frequent at 300 km/h
+    assert run300.dropper_slack_events > 0
+    assert run300.dataset["slack_droppers"].values.max() > 0
+    assert run300.dropper_slack_events > run250.dropper_slack_events
+    # the contact force fluctuates more at the higher speed (sigma grows with speed)
+    assert run300.indicators.contact_force_sd_N > run250.indicators.contact_force_sd_N
+
+
+def test_result_object_round_trip(run250, tmp_path):
+    import xarray as xr
+
+    path = run250.to_netcdf(tmp_path / "run.nc")
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    np.testing.assert_allclose(ds["contact_force"].values, run250.dataset["contact_force"].values)
+    assert ds["contact_force"].attrs["units"] == "N"
+    ds.close()
+    fig = run250.plot()
+    assert len(fig.axes) == 2
+    assert "250 km/h" in run250.summary()
+
+
+def _rel_change(a, b, key):
+    va, vb = a.values()[key], b.values()[key]
+    if key == "contact_loss_percent":
+        return abs(va - vb)          # zero in both runs: compare absolutely [%]
+    return abs(va - vb) / abs(va)
+
+
+def test_mesh_and_time_step_convergence(run250):
+    fine_mesh = run_preset(PRESET, 250.0, element_length=0.25)
+    fine_step = run_preset(PRESET, 250.0, time_step=0.0005)
+    # issue 3: halving element length and time step changes every indicator by < 1 %
+    for key in REFERENCE_KEYS:
+        assert _rel_change(run250, fine_mesh, key) < 0.01, key
+        assert _rel_change(run250, fine_step, key) < 0.01, key
+
+
+def test_cli_json_one_object(capsys, tmp_path):
+    code = main(["fe", "--preset", PRESET, "--speed", "250", "--spans", "4", "--json", "--out", str(tmp_path)])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("mean_contact_force_N", "contact_force_sd_N", "stat_max_N", "stat_min_N", "actual_max_N",
+                "actual_min_N", "p_contact_loss", "p_contact_loss_gaussian", "r_contact", "contact_loss_percent",
+                "max_uplift_at_support_mm", "n_dof", "wall_time_s", "real_time_factor", "dropper_slack_events",
+                "parameters"):
+        assert key in data
+    assert data["parameters"]["n_spans"] == 4
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert any(n.endswith(".nc") for n in names) and any(n.endswith(".png") for n in names)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--speed", "450"], "wave speed"),
+    (["--speed", "250", "--dt", "0.01"], "time_step"),
+    (["--speed", "250", "--element-length", "5"], "element_length"),
+    (["--speed", "250", "--spans", "0"], "n_spans"),
+    (["--speed", "-10"], "--speed"),
+])
+def test_cli_bad_input_exit_2_nothing_written(capsys, tmp_path, args, message):
+    out = tmp_path / "out"
+    code = main(["fe", "--preset", PRESET, *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("pantodyn: error:") and message in err
+    assert not out.exists()
+
+
+def test_cli_modes(capsys):
+    code = main(["modes", "--preset", PRESET, "--count", "5", "--spans", "2", "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    f = data["frequencies_hz"]
+    # 2 spans of 60 m: the lowest modes lie near the combined-wire string value c/(2 L_span)
+    # ~ 1 Hz (c = sqrt((T_c + T_m)/(rho_c + rho_m)) = 122 m/s); 0.5-2 Hz brackets it
+    assert len(f) == 5 and all(np.diff(f) >= 0) and 0.5 < f[0] < 2.0
