@@ -33,15 +33,15 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[Path], None]) -> Pat
 
 
 def write_netcdf(dataset, path: str | os.PathLike) -> Path:
-    """Write an ``xarray.Dataset`` to NetCDF-4 (h5netcdf engine), atomically."""
+    """Write ``dataset`` (an ``xarray.Dataset``) to NetCDF-4 at ``path`` (h5netcdf), atomically."""
     return write_atomic(path, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
 
 
 def write_figure(figure, path: str | os.PathLike, dpi: int = 120) -> Path:
-    """Save a matplotlib figure as PNG, atomically."""
+    """Save a matplotlib ``figure`` as PNG at ``path`` with ``dpi`` dots per inch, atomically."""
     return write_atomic(path, lambda tmp: figure.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight"))
 
 
 def write_json(data, path: str | os.PathLike) -> Path:
-    """Write JSON (indented, UTF-8), atomically."""
+    """Write ``data`` as JSON (indented, UTF-8) to ``path``, atomically."""
     return write_atomic(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8"))

@@ -31,7 +31,8 @@ def quantity(
     lt: float | None = None,
     le: float | None = None,
 ) -> Any:
-    """A physical field: default, SI unit, description and allowed range."""
+    """A physical field: ``default``, SI ``unit``, ``description`` and allowed range
+    (bounds ``gt`` > , ``ge`` >=, ``lt`` <, ``le`` <=; None = unbounded)."""
     return Field(
         default,
         gt=gt,

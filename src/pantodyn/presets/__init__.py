@@ -69,7 +69,7 @@ def available_presets() -> list[str]:
 
 
 def parse_preset(text: str, name: str) -> Preset:
-    """Parse preset TOML text (see module docstring for the layout)."""
+    """Parse preset TOML ``text`` named ``name`` (see module docstring for the layout)."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -41,6 +41,15 @@ def presag_profile(x, span_length, presag):
     """Height y0(x) and slope dy0/dx of a parabolic pre-sag repeated every span [m, -].
 
     y0 = -4 s xi (1 - xi), xi = (x mod L) / L: zero at the supports, -s at mid-span.
+
+    Parameters
+    ----------
+    x : array
+        Position along the line [m].
+    span_length : float
+        Span length L [m].
+    presag : float
+        Mid-span pre-sag s [m].
     """
     xi = np.mod(np.asarray(x, dtype=float), span_length) / span_length
     height = -4.0 * presag * xi * (1.0 - xi)

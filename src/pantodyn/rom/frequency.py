@@ -33,6 +33,7 @@ def transfer_wind_to_force(params: ROMParameters, frequency_hz) -> np.ndarray:
 
     Derived from Eqs. (4)-(6): with wire and pantograph dynamic stiffnesses D_c, D_p and
     contact kappa = k_int + i w c_int, F = -kappa D_p Q / (D_c D_p + kappa (D_c + D_p)).
+    ``params`` are the structural parameters, ``frequency_hz`` the frequencies [Hz].
     """
     Dc, Dp, kappa = _receptances(params, frequency_hz)
     return -kappa * Dp / (Dc * Dp + kappa * (Dc + Dp))
@@ -43,6 +44,7 @@ def transfer_height_to_force(params: ROMParameters, frequency_hz) -> np.ndarray:
 
     F = -kappa D_c D_p Y / (D_c D_p + kappa (D_c + D_p)); at zero frequency with k_p = 0 it
     vanishes (the constant uplift follows a static height change at constant force).
+    ``params`` are the structural parameters, ``frequency_hz`` the frequencies [Hz].
     """
     Dc, Dp, kappa = _receptances(params, frequency_hz)
     return -kappa * Dc * Dp / (Dc * Dp + kappa * (Dc + Dp))
@@ -55,6 +57,8 @@ def contact_force_sd_from_psd(params: ROMParameters, frequency_hz, psd) -> float
 
     Parameters
     ----------
+    params : ROMParameters
+        Structural parameters (mean stiffness k_c).
     frequency_hz : array
         Increasing frequency grid [Hz]; must resolve the resonance peaks.
     psd : array
@@ -95,6 +99,8 @@ def stationary_response_white_noise(params: ROMParameters, psd_one_sided: float)
 
     Parameters
     ----------
+    params : ROMParameters
+        Structural parameters (mean stiffness k_c).
     psd_one_sided : float
         One-sided PSD G0 of Q_w [N^2/Hz].
     """

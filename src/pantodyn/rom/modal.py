@@ -15,6 +15,7 @@ def uncoupled_natural_frequency(params: ROMParameters) -> float:
     """omega_n = sqrt(k_c / m_c) of the contact-wire coordinate alone, paper Eq. (11) [rad/s].
 
     This is the frequency of paper Table 2: the contact wire without the pantograph.
+    ``params`` are the structural parameters (k_c [N/m], m_c [kg]).
     """
     return float(np.sqrt(params.k_c / params.m_c))
 

@@ -46,7 +46,8 @@ def magnus_transition(A1, A2, B, dt):
     """Transition (Phi, Gamma) of one held-input step of length dt [s].
 
     ``A1``, ``A2`` are the state matrices at the two Gauss points of the step (equal for a
-    time-invariant system, where the result is the exact exp(A dt) and its input integral).
+    time-invariant system, where the result is the exact exp(A dt) and its input integral),
+    ``B`` the input matrix.
     Shapes (..., 4, 4); returns Phi (..., 4, 4) and Gamma (..., 4, 4) with
     z(t + dt) = Phi z(t) + Gamma u.
     """
@@ -155,6 +156,8 @@ def solve_piecewise(
 ) -> PiecewiseSolution:
     """Advance the model on the grid ``time``; ``free=None`` means bilateral (one branch).
 
+    Starts from state ``z0`` in the contact branch if ``in_contact0``; ``u`` holds the input
+    of each step, ``time`` the output grid.
     ``switching(z, u)`` (vectorised over leading axes) is positive exactly when the bodies
     are in contact; it must be continuous in z so that the switching instant is a root.
     """
