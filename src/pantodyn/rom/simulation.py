@@ -187,6 +187,18 @@ def _time_grid(scenario: Scenario) -> tuple[np.ndarray, float, int]:
     return np.arange(n) * dt, dt, steps_per_period
 
 
+def _forced_increments(Gam: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """g_k = Gamma_{k mod M} u_k for all steps, without materialising one matrix per step."""
+    M, n_steps = Gam.shape[0], u.shape[0]
+    if M == 1:
+        return u @ Gam[0].T
+    g = np.empty((n_steps, Gam.shape[1]))
+    full = (n_steps // M) * M
+    g[:full] = np.einsum("mij,pmj->pmi", Gam, u[:full].reshape(-1, M, u.shape[1])).reshape(full, -1)
+    g[full:] = np.einsum("mij,mj->mi", Gam[: n_steps - full], u[full:])
+    return g
+
+
 def _height_input(scenario: Scenario, position: np.ndarray, height_profile) -> tuple[np.ndarray, np.ndarray]:
     """Height irregularity y0 [m] and its rate dy0/dt [m/s] at the contact point."""
     v = scenario.speed
@@ -275,13 +287,12 @@ def _simulate(
     u[:, 0], u[:, 1], u[:, 2], u[:, 3] = sample_wind_force(wind_force, time), params.F_up, y0, y0_rate
 
     phase_times = np.arange(M) * dt
-    step_phase = np.arange(n - 1) % M
 
     def branch(in_contact: bool) -> Branch:
         A1, B = state_matrices(params, k_of_t(phase_times + _GAUSS[0] * dt), in_contact)
         A2, _ = state_matrices(params, k_of_t(phase_times + _GAUSS[1] * dt), in_contact)
         Phi, Gam = magnus_transition(A1, A2, B, np.full(M, dt))
-        g = np.einsum("kij,kj->ki", Gam[step_phase], u[:-1]) if M > 1 else u[:-1] @ Gam[0].T
+        g = _forced_increments(Gam, u[:-1])
 
         def substep(t, tau, z, u_k):
             if tau <= 0:
