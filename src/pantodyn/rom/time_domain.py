@@ -243,6 +243,21 @@ def _taylor_states(X: np.ndarray, z: np.ndarray, u: np.ndarray, h: float):
     return states
 
 
+def _past_the_root(s_of, tau, upper, step, entering):
+    """Smallest tau' >= tau (<= upper) on the new branch's side of the switching surface.
+
+    A root from Brent's method lies within ``step`` of the true root but on either side;
+    starting the new branch on the wrong side by round-off would switch straight back.
+    """
+    for _ in range(60):
+        value = s_of(tau)
+        if (value > 0.0) == entering or tau >= upper:
+            return tau
+        tau = min(tau + step, upper)
+        step *= 2.0
+    return upper
+
+
 def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
     """Integrate one step containing switching instants; return end state and branch.
 
@@ -280,6 +295,7 @@ def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
                 f_lo, f_hi = s_exact(lo) if lo > 0 else s0, s_exact(hi) if hi < remaining else s_end
                 bracket = (lo, hi) if f_lo * f_hi <= 0 else (0.0, remaining)
                 tau = optimize.brentq(s_exact, *bracket, xtol=xtol)
+            tau = _past_the_root(s_exact, tau, remaining, xtol, entering=not mode)
         z_cur = exact(tau)
         (sol.separation_times if mode else sol.recontact_times).append(t + tau)
         t, remaining, mode = t + tau, remaining - tau, not mode
