@@ -17,6 +17,7 @@ of :class:`~pantodyn.catenary.integrator.LocalInverse`.
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import lapack
 
 from pantodyn.catenary.integrator import LocalInverse
 from pantodyn.catenary.mesh import CT, CW, DOFS_PER_STATION, MW
@@ -82,16 +83,22 @@ class ActiveSetSolver:
         e = np.arange(local.n_stations - 1)
         d4 = np.stack([4 * e + CW, 4 * e + CT, 4 * e + 4 + CW, 4 * e + 4 + CT], axis=1)
         self.blocks = local.entries(np.repeat(d4[:, :, None], 4, axis=2), np.repeat(d4[:, None, :], 4, axis=1))
+        # per element: S^-1 columns of its 4 wire DOFs on one window of L + 4 DOFs starting at
+        # 4 (e - W), so a contact correction is one (4,) @ (4, L + 4) product
+        E = np.zeros((e.size, 4, self.L + 4))
+        E[:, 0, : self.L] = self.Z2[:-1, 0]
+        E[:, 1, : self.L] = self.Z2[:-1, 1]
+        E[:, 2, 4:] = self.Z2[1:, 0]
+        E[:, 3, 4:] = self.Z2[1:, 1]
+        self.element_columns = E
 
     # --------------------------------------------------------------- windows
-    def add_contact(self, target: np.ndarray, element: int, N6: np.ndarray, weight: float) -> None:
-        """target += weight * S^-1 (N on element), truncated."""
-        W, L, n = self.W, self.L, self.n
-        for s, w2 in ((element, N6[0:2]), (element + 1, N6[4:6])):
-            lo = DOFS_PER_STATION * (s - W)
-            vec = (weight * w2) @ self.Z2[s]
-            a, b = max(lo, 0), min(lo + L, n)
-            target[a:b] += vec[a - lo : b - lo]
+    def add_contact(self, target: np.ndarray, element: int, N4: np.ndarray, weight: float) -> None:
+        """target += weight * S^-1 (N on element), truncated; N4 = N on (w_e, theta_e, w_e+1, theta_e+1)."""
+        lo = DOFS_PER_STATION * (element - self.W)
+        vec = (weight * N4) @ self.element_columns[element]
+        a, b = max(lo, 0), min(lo + self.L + 4, self.n)
+        target[a:b] += vec[a - lo : b - lo]
 
     def add_dropper(self, target: np.ndarray, j: int, weight: float) -> None:
         """target += weight * S^-1 (e_c - e_m) of dropper j, truncated."""
@@ -180,13 +187,15 @@ class ActiveSetSolver:
                         Wm[nc + a, nc + b] = Wm[nc + b, nc + a] = self._dropper_dropper(j, D[b])
                 kap = np.concatenate([np.full(nc, -k_s), k_d[D]])
                 rhs = kap * np.concatenate([y0_c[C] - ystar_c[C], yd0[D] - ystar_d[D]])
-                phi = np.linalg.solve(np.eye(m) - c_y * kap[:, None] * Wm, rhs)
+                A = -c_y * kap[:, None] * Wm
+                A.flat[:: m + 1] += 1.0
+                phi = rhs / A[0, 0] if m == 1 else lapack.dgesv(A, rhs)[2]
                 lam[C] = phi[:nc]
                 mu[D] = phi[nc:]
                 for i, f in zip(C, phi[:nc]):
                     g = geoms[i]
                     if g is not None:
-                        self.add_contact(delta, g[0], g[1], one_af * f)
+                        self.add_contact(delta, g[0], g[1][[0, 1, 4, 5]], one_af * f)
                     deltap -= one_af * f * Sp[:, heads[i]]
                 for j, f in zip(D, phi[nc:]):
                     self.add_dropper(delta, j, one_af * f)

@@ -359,7 +359,7 @@ class TimeIntegrator:
                         w_ii += N4 @ blocks[g[0]] @ N4
                     lam[i] = k_s * pen / (1.0 + k_s * c_y * w_ii)
                     if g is not None:
-                        solver.add_contact(a_new, g[0], g[1], one_af * lam[i])
+                        solver.add_contact(a_new, g[0], N4, one_af * lam[i])
                 np.copyto(u_next, u)
                 daxpy(v, u_next, a=dt)
                 daxpy(a, u_next, a=cu)
