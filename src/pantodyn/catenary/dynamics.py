@@ -273,6 +273,7 @@ class TimeIntegrator:
         W = self.local.radius
         blocks = solver.blocks
         ic, im, k_d, ystar_d = self.ic, self.im, self.k_d, self.y_star_d
+        icm, nd = np.concatenate([ic, im]), ic.size
         slack_prev = self.mu_rest > 0
         mu_prev = self.mu_rest.copy()
         slack_events = np.zeros(ic.size, dtype=np.int64)
@@ -364,7 +365,7 @@ class TimeIntegrator:
                 daxpy(v, u_next, a=dt)
                 daxpy(a, u_next, a=cu)
                 daxpy(a_new, u_next, a=bdt2)
-                if np.any(k_d * (u_next[ic] - u_next[im] - ystar_d) > 0.0):
+                if np.any(u_next[ic] - u_next[im] > ystar_d):   # k_d > 0: slack iff y > y*
                     fast = False       # a dropper went slack: redo the step with the active set
                     a_new = dpbtrs(factor, r)[0]
                     daxpy(a, a_new, a=y_a)
@@ -373,8 +374,8 @@ class TimeIntegrator:
                     slack_now, mu_now = slack_prev, mu_prev
             if not fast:
                 general_steps += 1
-                ud = u[ic] + dt * v[ic] + cu * a[ic] + bdt2 * a_new[ic]
-                ud -= u[im] + dt * v[im] + cu * a[im] + bdt2 * a_new[im]
+                uu = u[icm] + dt * v[icm] + cu * a[icm] + bdt2 * a_new[icm]
+                ud = uu[:nd] - uu[nd:]
                 lam, slack_now, mu_now, delta, ok = solver.solve(geoms, y0_c, ystar_c, ud, slack_prev,
                                                                  c_y, one_af, bdt2)
                 unconverged += 0 if ok else 1
