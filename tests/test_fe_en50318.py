@@ -142,3 +142,24 @@ def test_cli_modes(capsys):
     # 2 spans of 60 m: the lowest modes lie near the combined-wire string value c/(2 L_span)
     # ~ 1 Hz (c = sqrt((T_c + T_m)/(rho_c + rho_m)) = 122 m/s); 0.5-2 Hz brackets it
     assert len(f) == 5 and all(np.diff(f) >= 0) and 0.5 < f[0] < 2.0
+
+
+def test_benchmark_2015_three_mass_pantograph_force_balance():
+    res = run_preset("benchmark-2015", 275.0)
+    ds = res.dataset
+    force = ds["contact_force"].values[:, 0]
+    q_body_side = ds["pantograph_displacement"].values[:, 0, -1]   # head first: last mass = lower frame
+    pan = load_fe_preset("benchmark-2015").pantograph
+    assert pan.masses == (7.5, 9.0, 6.0)                             # body-first file read head first
+    f_up = pan.uplift_force(275 / 3.6)
+    # time average of the chain's equations over the run (from rest, no damping in the chain):
+    # mean(F_c) = F_up - k_body mean(q_frame) - sum(m_i v_i(T)) / T, end velocities by finite
+    # difference of the record; 0.2 N covers the O(dt) error of the sampled averages and the
+    # finite difference (a wrong spring, mass order or uplift shows up as newtons)
+    q = ds["pantograph_displacement"].values[:, 0, :]
+    t = ds["time"].values
+    dt = t[1] - t[0]
+    momentum = np.dot(pan.masses, (q[-1] - q[-2]) / dt)
+    expected = f_up - pan.stiffnesses[-1] * np.mean(q_body_side) - momentum / (t[-1] - t[0])
+    assert np.mean(force) == pytest.approx(expected, abs=0.2)
+    assert res.dropper_slack_events > 0 and res.reference_ranges == {}
