@@ -109,15 +109,19 @@ class ROMResult:
             ]
         )
 
-    def to_netcdf(self, path) -> None:
-        """Write the time histories and indicators to NetCDF, atomically."""
+    def to_xarray(self) -> xr.Dataset:
+        """The time histories with the indicators and every parameter as attributes."""
         ds = self.dataset.copy()
         for key, value in self.indicators.to_dict().items():
             if value is not None:
                 ds.attrs[key] = value
         for key, value in {**self.parameters.model_dump(), **self.scenario.model_dump()}.items():
             ds.attrs[f"parameter_{key}"] = "none" if value is None else value
-        write_netcdf(ds, path)
+        return ds
+
+    def to_netcdf(self, path) -> None:
+        """Write :meth:`to_xarray` to NetCDF at ``path``, atomically."""
+        write_netcdf(self.to_xarray(), path)
 
     def plot(self):
         """Figure with F_int(t) and its PSD (Welch); returns the matplotlib figure."""
