@@ -30,6 +30,8 @@ COMMANDS = {
     "wind": "pantodyn.cli.wind:wind",
     "fe": "pantodyn.cli.fe:fe",
     "modes": "pantodyn.cli.modes:modes",
+    "degradation": "pantodyn.cli.degradation:degradation",
+    "wind-study": "pantodyn.cli.wind_study:wind_study",
 }
 
 

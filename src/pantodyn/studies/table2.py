@@ -421,6 +421,39 @@ def _calibrate(params, scenario, coupling, target_sd, seed):
     return s, det, math.sqrt(v0), math.sqrt(v1), spectral, method
 
 
+def _baseline_inputs(preset, params, scenario, seed, target_sd):
+    from pantodyn.rom.config import build_rom_inputs
+
+    if params is None or scenario is None:
+        p_preset, s_preset, preset = build_rom_inputs(preset)
+        params = params or p_preset
+        scenario = scenario or s_preset
+    seed = scenario.seed if seed is None else seed
+    target = PAPER_TABLE2[CALIBRATION_LOSS_PERCENT]["contact_force_sd_N"] if target_sd is None else float(target_sd)
+    if not (math.isfinite(target) and target > 0):
+        raise ParameterError(f"target_sd = {target!r}: out of range; allowed range (0, inf) [N]")
+    return preset, params, scenario, seed, target
+
+
+def calibrate_excitation(*, preset: str = "paper-baseline", params=None, scenario=None, wind=None,
+                         seed: int | None = None, target_sd: float | None = None) -> Table2Calibration:
+    """The Table 2 calibration alone: the factor s on the turbulent wind force (module docstring).
+
+    Arguments as :func:`table2_study`. Three ROM runs (no wind, s = 1, calibrated s).
+    """
+    from pantodyn.rom import simulate
+    from pantodyn.studies.wind_coupling import rom_wind_coupling
+
+    preset, params, scenario, seed, target = _baseline_inputs(preset, params, scenario, seed, target_sd)
+    coupling = rom_wind_coupling(params, scenario.span_length, wind)
+    scale, _, det_sd, unit_sd, spectral_unit, method = _calibrate(params, scenario, coupling, target, seed)
+    run = simulate(coupling.with_damping(params), scenario,
+                   wind_force=coupling.wind_force(seed=seed, include_mean=False, turbulence_scale=scale))
+    return Table2Calibration(target_sd_N=target, scale_factor=scale, achieved_sd_N=float(np.std(analysed_force(run))),
+                             deterministic_sd_N=det_sd, unit_wind_sd_N=unit_sd,
+                             unit_wind_sd_frequency_domain_N=spectral_unit, method=method, seed=seed)
+
+
 def table2_study(
     losses=DEFAULT_LOSSES,
     *,
@@ -458,18 +491,10 @@ def table2_study(
     """
     from pantodyn.reliability import PowerLawFailureRate, reliability_function
     from pantodyn.rom import contact_force_sd_from_psd, coupled_modes, simulate, uncoupled_natural_frequency
-    from pantodyn.rom.config import build_rom_inputs
     from pantodyn.studies.wind_coupling import rom_wind_coupling
 
     losses = validate_losses(losses)
-    if params is None or scenario is None:
-        p_preset, s_preset, preset = build_rom_inputs(preset)
-        params = params or p_preset
-        scenario = scenario or s_preset
-    seed = scenario.seed if seed is None else seed
-    target = PAPER_TABLE2[CALIBRATION_LOSS_PERCENT]["contact_force_sd_N"] if target_sd is None else float(target_sd)
-    if not (math.isfinite(target) and target > 0):
-        raise ParameterError(f"target_sd = {target!r}: out of range; allowed range (0, inf) [N]")
+    preset, params, scenario, seed, target = _baseline_inputs(preset, params, scenario, seed, target_sd)
     rate = failure_rate or PowerLawFailureRate(reference_stiffness=params.k_c)
     coupling = rom_wind_coupling(params, scenario.span_length, wind)
 
