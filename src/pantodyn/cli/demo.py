@@ -16,7 +16,7 @@ PAPER_TABLE2_OMEGA = {0: 28.28, 10: 26.83, 20: 25.30, 30: 23.66}
 @click.option("--out", "out", default="pantodyn-demo", show_default=True, type=click.Path(file_okay=False),
               help="Folder for the demo's NetCDF, PNG and JSON files.")
 def demo(out):
-    """Paper-baseline ROM run and the Table 2 natural-frequency column."""
+    """Paper-baseline ROM run, the Table 2 natural-frequency column and the Table 2 study."""
     from pantodyn.cli.rom import indicator_rows
     from pantodyn.io import write_json
     from pantodyn.rom import simulate, uncoupled_natural_frequency
@@ -45,3 +45,12 @@ def demo(out):
     result.save_plot(png)
     write_json({"table2_natural_frequency": table2, "rom_paper_baseline": result.to_dict()}, js)
     click.echo(f"\nwritten to {out_dir}/: {nc.name}, {png.name}, {js.name}")
+
+    click.echo("\n== 3. Table 2 study: every column computed with the ROM (pantodyn degradation) ==")
+    from pantodyn.cli.degradation import print_study, write_outputs
+    from pantodyn.studies.table2 import table2_study
+
+    study = table2_study(preset=base)
+    print_study(study)
+    paths = write_outputs(study, out_dir)
+    click.echo(f"\nwritten to {out_dir}/: " + ", ".join(p.name for p in paths))

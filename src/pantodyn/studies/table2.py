@@ -345,7 +345,8 @@ class Table2Result:
         a.legend(fontsize=8)
         a = ax[1, 0]
         res = rows[0]["p_contact_loss_resolution"]
-        a.semilogy(loss, [max(r["p_contact_loss"], res) for r in rows], "o-", label="ROM time fraction (floored at 1/N)")
+        a.semilogy(loss, [max(r["p_contact_loss"], res) for r in rows], "o-", mfc="none",
+                   label="ROM time fraction (0 is drawn at 1/N)")
         a.semilogy(loss, [max(r["p_contact_loss_gaussian"], 1e-300) for r in rows], "s-", label="Gaussian, ROM mean/SD")
         a.semilogy(paper_loss, [r["paper_p_contact_loss_gaussian"] for r in paper], "d:", label="Gaussian, paper mean/SD")
         a.semilogy(paper_loss, [r["paper_p_contact_loss"] for r in paper], "kx", ms=9, label="paper")
