@@ -16,6 +16,10 @@ MODULES = [
     "pantodyn.thermal",
     "pantodyn.reliability",
     "pantodyn.wind",
+    "pantodyn.studies.table2",
+    "pantodyn.studies.wind_study",
+    "pantodyn.studies.wind_coupling",
+    "pantodyn.studies.electrothermal",
 ]
 
 

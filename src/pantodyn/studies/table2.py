@@ -73,7 +73,13 @@ DEFAULT_LOSSES = tuple(PAPER_TABLE2)
 
 
 def validate_losses(losses) -> tuple[float, ...]:
-    """Check a sequence of stiffness losses: non-empty, finite, in [0, 100), no duplicates [%]."""
+    """Check stiffness losses: non-empty, finite, in [0, 100), no duplicates [%].
+
+    Parameters
+    ----------
+    losses : sequence of float
+        Uniform stiffness losses [%].
+    """
     values = tuple(float(v) for v in losses)
     if not values:
         raise ParameterError("losses: empty; give at least one stiffness loss in [0, 100) [%]")
@@ -89,7 +95,13 @@ def validate_losses(losses) -> tuple[float, ...]:
 def analysed_force(result) -> np.ndarray:
     """Contact force of a ROM run as its indicators see it: low-pass filtered if the scenario
     asks for it, then cut to the analysis window [N] (same steps as
-    :func:`pantodyn.indicators.contact_force_indicators`)."""
+    :func:`pantodyn.indicators.contact_force_indicators`).
+
+    Parameters
+    ----------
+    result : pantodyn.rom.ROMResult
+        A ROM run.
+    """
     from pantodyn.indicators import lowpass
 
     t, force = result.time, result.contact_force
@@ -100,19 +112,43 @@ def analysed_force(result) -> np.ndarray:
 
 
 def gaussian_p_contact_loss(mean, sd) -> float:
-    """P(F <= 0) = Phi(-F_m / sigma) of a Gaussian contact force [-]."""
+    """P(F <= 0) = Phi(-F_m / sigma) of a Gaussian contact force [-].
+
+    Parameters
+    ----------
+    mean : float
+        Mean contact force F_m [N].
+    sd : float
+        Standard deviation sigma >= 0 [N].
+    """
     return float(special.ndtr(-mean / sd)) if sd > 0 else float(mean <= 0)
 
 
 def gaussian_sd_for_p(mean, p) -> float:
-    """SD a Gaussian force of mean F_m needs for P(F <= 0) = p: F_m / Phi^-1(1 - p) [N]."""
+    """SD a Gaussian force of mean F_m needs for P(F <= 0) = p: F_m / Phi^-1(1 - p) [N].
+
+    Parameters
+    ----------
+    mean : float
+        Mean contact force F_m [N].
+    p : float
+        Contact-loss probability in (0, 0.5) [-].
+    """
     return float(mean / special.ndtri(1.0 - p))
 
 
 def frequency_grid(params, scenario) -> np.ndarray:
     """Frequency grid for the spectral SD [Hz]: log-spaced over the band the generated series
     holds, [1 / duration, 1 / (2 dt)], refined to 30 half-power bandwidths around each coupled
-    mode so the resonance peaks are resolved (trapezoid error << 1 %)."""
+    mode so the resonance peaks are resolved (trapezoid error << 1 %).
+
+    Parameters
+    ----------
+    params : ROMParameters
+        Structural parameters (their coupled modes are refined).
+    scenario : Scenario
+        Duration [s] and time step [s] of the run.
+    """
     from pantodyn.rom import coupled_modes
 
     f_lo, f_hi = 1.0 / scenario.duration, 0.5 / scenario.time_step
@@ -440,7 +476,20 @@ def calibrate_excitation(*, preset: str = "paper-baseline", params=None, scenari
                          seed: int | None = None, target_sd: float | None = None) -> Table2Calibration:
     """The Table 2 calibration alone: the factor s on the turbulent wind force (module docstring).
 
-    Arguments as :func:`table2_study`. Three ROM runs (no wind, s = 1, calibrated s).
+    Three ROM runs (no wind, s = 1, calibrated s).
+
+    Parameters
+    ----------
+    preset : str
+        ROM preset used when ``params`` / ``scenario`` are None.
+    params, scenario : ROMParameters, Scenario, optional
+        Undegraded baseline inputs.
+    wind : pantodyn.wind.WindParameters, optional
+        Wind whose turbulent generalised force is scaled (default ``WindParameters()``).
+    seed : int, optional
+        Seed of the turbulent series (default: the scenario's).
+    target_sd : float, optional
+        Baseline SD to reach [N] (default: the paper's 12 N).
     """
     from pantodyn.rom import simulate
     from pantodyn.studies.wind_coupling import rom_wind_coupling

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pantodyn.errors import ParameterError
+
 #: Mean lift coefficient of the study's default wind [-]. Assumption: a round wire has
 #: C_L = 0 at zero angle of attack, so a horizontal wind would have no steady vertical load at
 #: all and the steady-vs-turbulence question would be empty; 0.3 is the illustrative value
@@ -53,7 +55,13 @@ def _finding(claim: str, verdict: str, evidence: str) -> dict:
 
 
 def study_wind(**overrides):
-    """The study's default wind: ``WindParameters()`` with C_L = :data:`STUDY_LIFT_COEFFICIENT`."""
+    """The study's default wind: ``WindParameters()`` with C_L = :data:`STUDY_LIFT_COEFFICIENT`.
+
+    Parameters
+    ----------
+    **overrides
+        Any :class:`~pantodyn.wind.WindParameters` field (SI units as documented there).
+    """
     from pantodyn.wind import WindParameters
 
     return WindParameters(**{"lift_coefficient": STUDY_LIFT_COEFFICIENT, **overrides})
@@ -303,6 +311,8 @@ def wind_study(params, scenario, wind=None, *, seed: int | None = None, turbulen
     from pantodyn.rom import simulate
     from pantodyn.studies.wind_coupling import rom_wind_coupling
 
+    if not (math.isfinite(turbulence_scale) and turbulence_scale >= 0):
+        raise ParameterError(f"turbulence_scale = {turbulence_scale!r}: out of range; allowed range [0, inf) [-]")
     wind = wind if wind is not None else study_wind()
     seed = scenario.seed if seed is None else seed
     coupling = rom_wind_coupling(params, scenario.span_length, wind, mass_per_length=mass_per_length)
