@@ -159,6 +159,7 @@ class WindStudyResult:
             verdict = "immaterial" if max(gs, gb) < resolution else _verdict(gs < gb)
             basis = (f"no sample with F_int <= 0 in any case (resolution 1/N = {resolution:.2g}); Gaussian "
                      f"Phi(-F_m/sigma) {gs:.3g} (steady) vs {gb:.3g} (both)"
+                     + (f", ratio steady/both {gs / gb:.2g}" if gb > 0 else "")
                      + (", both far below what a record resolves" if verdict == "immaterial" else ""))
         out.append(_finding("a steady-only wind underestimates P(F_int <= 0)", verdict, basis))
 
