@@ -100,3 +100,12 @@ def test_wind_study_bad_input_exit_2(capsys, tmp_path, args):
     code, _, err = run(capsys, "wind-study", *args, "--out", str(tmp_path / "o"))
     assert code == 2 and err.startswith("pantodyn: error:")
     assert not (tmp_path / "o").exists()
+
+
+def test_wind_study_out_writes_files(capsys, tmp_path):
+    code, _, _ = run(capsys, "wind-study", "--duration", "20", "--stiffness-variation", "0", "--out", str(tmp_path))
+    assert code == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"wind_study.json", "wind_study_alpha0.nc", "wind_study_alpha0.png"}
+    with xr.open_dataset(tmp_path / "wind_study_alpha0.nc", engine="h5netcdf") as ds:
+        assert list(ds["case"].values) == ["no wind", "steady only", "turbulence only", "steady + turbulence"]
+        assert ds["contact_force"].attrs["units"] == "N"
