@@ -106,3 +106,30 @@ def test_bad_catenary_inputs():
         CatenaryParameters(dropper_lengths=(1.0, 0.9))
     with pytest.raises(ParameterError, match="element_length"):
         Mesh.build(CatenaryLayout.from_parameters(CatenaryParameters()), -1.0)
+
+
+def test_unloaded_steady_arms_let_the_wire_sag_at_the_supports():
+    # steady_arm_installation = 'unloaded': no steady-arm preload and no height condition at
+    # the supports; the droppers still hold the design heights. With EI = 0 the wire between
+    # the last dropper of a span and the first of the next (10 m apart, both at height 0) is a
+    # string under q = rho g with the steady-arm spring k at its middle:
+    # w = q L^2 / (8 T) / (1 + k L / (4 T)) (7.98 mm).
+    pr = load_fe_preset("en50318-2002", n_spans=3, steady_arm_installation="unloaded",
+                        contact_wire_bending_stiffness=0.0)
+    m = build_catenary(pr.catenary, 0.05)
+    ic, _ = m.dropper_dofs
+    u = m.static.displacement
+    assert np.all(m.steady_arm_preload == 0.0)
+    # 1e-9 m: the bordered solve enforces the dropper heights exactly (rounding ~1e-12 m)
+    assert np.max(np.abs(u[ic] - m.layout.design_height)) < 1e-9
+    q, L, T, k = 1.35 * 9.81, 10.0, 20000.0, 300.0
+    expected = q * L**2 / (8 * T) / (1 + k * L / (4 * T))
+    sag = -u[m.support_contact_dofs][1:-1]
+    # 0.5 %: the C1 Hermite mesh rounds the string's kinks at the droppers over one element,
+    # an O(h) error (0.3 % at h = 0.05 m, 3 % at 0.5 m; it vanishes as h -> 0)
+    np.testing.assert_allclose(sag, expected, rtol=5e-3)
+    # the same force balance as the preloaded line: weight carried by supports and anchors
+    state = m.static_equilibrium()
+    assert np.max(np.abs(state.displacement - u)) < 1e-9 and not state.slack.any()
+    with pytest.raises(ParameterError, match="steady_arm_installation"):
+        CatenaryParameters(steady_arm_installation="loose")

@@ -94,6 +94,9 @@ class CatenaryLayout:
         Frequencies where the Rayleigh damping equals the modal ratio [Hz].
     span_of_dropper : array of int, shape (n_droppers,)
         0-based span index of each dropper.
+    steady_arm_installation : str
+        'design_height' (preload holds the wire at 0 at the supports) or 'unloaded' (no
+        preload), see :class:`~pantodyn.catenary.parameters.CatenaryParameters`.
     """
 
     support_x: np.ndarray
@@ -116,6 +119,7 @@ class CatenaryLayout:
     modal_damping_ratio: float
     damping_band: tuple[float, float]
     span_of_dropper: np.ndarray
+    steady_arm_installation: str = "design_height"
 
     @classmethod
     def from_parameters(cls, p: CatenaryParameters) -> "CatenaryLayout":
@@ -157,6 +161,7 @@ class CatenaryLayout:
             modal_damping_ratio=p.modal_damping_ratio,
             damping_band=(p.damping_band_low, p.damping_band_high),
             span_of_dropper=span_of,
+            steady_arm_installation=p.steady_arm_installation,
         )
 
     def total_dropper_mass(self) -> np.ndarray:

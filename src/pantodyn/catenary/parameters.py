@@ -24,6 +24,9 @@ from pantodyn.parameters import ParameterSet, quantity
 MIN_STEPS_PER_20HZ_PERIOD = 20
 MAX_TIME_STEP = 1.0 / (20.0 * MIN_STEPS_PER_20HZ_PERIOD)  # 2.5 ms
 
+#: How a steady arm is fitted (see CatenaryParameters.steady_arm_installation).
+STEADY_ARM_INSTALLATIONS = ("design_height", "unloaded")
+
 
 def _positive_tuple(name: str, values, unit: str, *, allow_zero: bool = False) -> tuple[float, ...]:
     out = tuple(float(v) for v in values)
@@ -42,6 +45,11 @@ class CatenaryParameters(ParameterSet):
     above the contact wire at the supports. Both wire ends are held vertically at the first and
     last support (end anchors; rotation free). Droppers are tension-only bars (stiffness in
     tension, slack in compression).
+
+    Steady arms: vertical springs at the contact-wire supports. With
+    ``steady_arm_installation = 'design_height'`` (default) each is fitted with the preload that
+    holds the wire at 0 at its support; with ``'unloaded'`` the spring carries no preload and
+    the wire's static height at the support is a result (it sags between the end droppers).
 
     Dropper lengths: if ``dropper_lengths`` is None they are solved so that the contact wire's
     static shape under gravity matches the design pre-sag at the droppers
@@ -74,6 +82,11 @@ class CatenaryParameters(ParameterSet):
     messenger_clamp_mass: float = quantity(0.0, unit="kg", ge=0, description="Dropper clamp mass on the messenger wire")
     steady_arm_stiffness: float = quantity(300.0, unit="N/m", ge=0, description="Vertical stiffness of a steady (registration) arm")
     steady_arm_mass: float = quantity(0.0, unit="kg", ge=0, description="Steady-arm mass lumped at the contact wire")
+    steady_arm_installation: str = quantity(
+        "design_height", unit="-",
+        description="'design_height': steady-arm preload solved so that the contact wire sits at 0 at the supports; "
+                    "'unloaded': no preload, the wire's height at the supports follows from the dropper lengths",
+    )
     messenger_support_stiffness: float = quantity(50000.0, unit="N/m", gt=0, description="Vertical stiffness of a messenger support")
     modal_damping_ratio: float = quantity(0.005, unit="-", ge=0, lt=1, description="Modal damping ratio of the Rayleigh model at the band edges")
     damping_band_low: float = quantity(1.0, unit="Hz", gt=0, description="Lower frequency at which the Rayleigh damping equals the modal ratio")
@@ -85,6 +98,11 @@ class CatenaryParameters(ParameterSet):
         self._check()
 
     def _check(self) -> None:
+        if self.steady_arm_installation not in STEADY_ARM_INSTALLATIONS:
+            raise ParameterError(
+                f"steady_arm_installation = {self.steady_arm_installation!r}: must be one of "
+                f"{', '.join(repr(v) for v in STEADY_ARM_INSTALLATIONS)}"
+            )
         pos = self.dropper_positions
         if len(pos) == 0:
             raise ParameterError("dropper_positions = []: at least one dropper per span is required")

@@ -4,7 +4,9 @@ Initial configuration (EN 50318 practice; issue 3 item 2). Design conditions: th
 wire is at its design height h_j at every dropper (pre-sag) and at 0 at every support; the
 messenger is at the encumbrance H at every support. Unknowns: one preload per dropper,
 N0_j = k_j (H - L0_j), i.e. its unstretched length L0_j, and the installation preload of each
-steady arm and messenger support (the height at which the spring is fitted). With every
+steady arm and messenger support (the height at which the spring is fitted). With
+``steady_arm_installation = 'unloaded'`` the steady arms get no preload and no height
+condition: the wire's height at the supports is then a result of the solve. With every
 dropper taut the problem is linear and is solved as one sparse bordered system
 
     [ K   -B ] [u]   [f_g]
@@ -114,13 +116,17 @@ def _presag_solve(layout: CatenaryLayout, mesh: Mesh, k_d: np.ndarray, lengths_g
             c_dofs.append(ic[d])
             d_vals.append(layout.design_height[d])
             j += 1
+    # support preloads, interleaved (steady arm, messenger support) per interior support; an
+    # unloaded steady arm has no preload and no height condition (the wire height is a result)
+    arm_preloaded = layout.steady_arm_installation == "design_height"
     for s_dof, m_dof in zip(sc, sm):
-        rows_b += [s_dof, m_dof]
-        cols_b += [j, j + 1]
-        vals_b += [1.0, 1.0]
-        c_dofs += [s_dof, m_dof]
-        d_vals += [0.0, 0.0]
-        j += 2
+        pair = [s_dof, m_dof] if arm_preloaded else [m_dof]
+        rows_b += pair
+        cols_b += list(range(j, j + len(pair)))
+        vals_b += [1.0] * len(pair)
+        c_dofs += pair
+        d_vals += [0.0] * len(pair)
+        j += len(pair)
     n = mesh.n_dof
     Kf, free = _restricted(K, mesh)
     pos = -np.ones(n, dtype=int)
@@ -145,6 +151,8 @@ def _presag_solve(layout: CatenaryLayout, mesh: Mesh, k_d: np.ndarray, lengths_g
         n0 = np.zeros(k_d.size)
         n0[active_d] = p[: active_d.size]
         support = p[active_d.size :]
+    if not arm_preloaded:
+        support = np.column_stack([np.zeros(support.size), support]).ravel()
     return u, n0, support
 
 
