@@ -134,4 +134,6 @@ def test_demo_runs_and_writes_its_files(capsys, tmp_path):
     assert code == 0
     assert "28.28" in out and "23.66" in out
     written = {p.name for p in (tmp_path / "demo").iterdir()}
-    assert {"rom_paper_baseline.nc", "rom_paper_baseline.png", "demo.json"} <= written
+    assert {"rom_paper_baseline.nc", "rom_paper_baseline.png", "demo.json",
+            "fe_en50318-2002_250kmh.nc", "fe_en50318-2002_250kmh.png"} <= written
+    assert "EN 50318 indicators" in out

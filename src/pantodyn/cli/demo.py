@@ -54,3 +54,20 @@ def demo(out):
     print_study(study)
     paths = write_outputs(study, out_dir)
     click.echo(f"\nwritten to {out_dir}/: " + ", ".join(p.name for p in paths))
+
+    click.echo("\n== 4. Finite-element reference model against EN 50318:2002 "
+               "(pantodyn fe --preset en50318-2002 --speed 250) ==")
+    from pantodyn.catenary.simulation import run_preset
+    from pantodyn.cli.fe import print_reference_table
+
+    fe_result = run_preset("en50318-2002", 250.0)
+    click.echo(fe_result.summary())
+    print_reference_table(fe_result, "en50318-2002", 250.0)
+    from pantodyn.io import write_figure
+
+    stem = out_dir / "fe_en50318-2002_250kmh"
+    fe_nc, fe_png, fe_js = (stem.with_suffix(ext) for ext in (".nc", ".png", ".json"))
+    fe_result.to_netcdf(fe_nc)
+    write_figure(fe_result.plot(), fe_png)
+    write_json(fe_result.to_dict(), fe_js)
+    click.echo(f"\nwritten to {out_dir}/: {fe_nc.name}, {fe_png.name}, {fe_js.name}")

@@ -46,6 +46,23 @@ def _fmt(value, unit: str) -> str:
     return f"{value:.2f} {unit}" if unit != "%" else f"{value:.3f} %"
 
 
+def print_reference_table(result, preset: str, speed_kmh: float) -> None:
+    """Print the indicator table against the preset's reference ranges (pass/fail per row)."""
+    rows = []
+    for r in result.reference_check():
+        rng = "-" if r["low"] is None else f"[{r['low']:g}, {r['high']:g}]"
+        status = "n/a" if r["passed"] is None else ("pass" if r["passed"] else "FAIL")
+        rows.append([r["label"], _fmt(r["value"], r["unit"]), rng, status])
+    ind = result.indicators
+    rows.append(["P(F <= 0), 20 Hz record", f"{ind.p_contact_loss:.5f}", "-", "n/a"])
+    rows.append(["contact-loss events (raw)", f"{ind.n_contact_loss_events}", "-", "n/a"])
+    rows.append(["dropper slack events", f"{result.dropper_slack_events}", "-", "n/a"])
+    title = f"EN 50318 indicators, {preset}, {speed_kmh:g} km/h"
+    if not result.reference_ranges:
+        title += " (the preset gives no reference ranges at this speed)"
+    print_table(title, ["indicator", "value", "reference range", "check"], rows)
+
+
 @click.command()
 @click.option("--preset", default="en50318-2002", show_default=True, help="FE preset (en50318-2002, benchmark-2015).")
 @click.option("--speed", type=float, required=True, help="Train speed [km/h].")
@@ -79,18 +96,6 @@ def fe(preset, speed, n_spans, element_length, time_step, trailing_distance, as_
         echo_json(data)
         return
     click.echo(result.summary())
-    rows = []
-    for r in result.reference_check():
-        rng = "-" if r["low"] is None else f"[{r['low']:g}, {r['high']:g}]"
-        status = "n/a" if r["passed"] is None else ("pass" if r["passed"] else "FAIL")
-        rows.append([r["label"], _fmt(r["value"], r["unit"]), rng, status])
-    ind = result.indicators
-    rows.append(["P(F <= 0), 20 Hz record", f"{ind.p_contact_loss:.5f}", "-", "n/a"])
-    rows.append(["contact-loss events (raw)", f"{ind.n_contact_loss_events}", "-", "n/a"])
-    rows.append(["dropper slack events", f"{result.dropper_slack_events}", "-", "n/a"])
-    title = f"EN 50318 indicators, {preset}, {speed:g} km/h"
-    if not result.reference_ranges:
-        title += " (the preset gives no reference ranges at this speed)"
-    print_table(title, ["indicator", "value", "reference range", "check"], rows)
+    print_reference_table(result, preset, speed)
     if out_dir is not None:
         click.echo(f"written: {out_dir / (stem + '.nc')}, {out_dir / (stem + '.png')}, {out_dir / (stem + '.json')}")
