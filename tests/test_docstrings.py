@@ -20,6 +20,7 @@ MODULES = [
     "pantodyn.studies.wind_study",
     "pantodyn.studies.wind_coupling",
     "pantodyn.studies.electrothermal",
+    "pantodyn.studies.sensitivity",
 ]
 
 
