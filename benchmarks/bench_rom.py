@@ -27,7 +27,9 @@ from pantodyn.rom import ROMParameters, Scenario, simulate
 from pantodyn.rom.excitation import stiffness_factor
 from pantodyn.rom.model import contact_force_map, state_matrices
 
-WIND_AMPLITUDE, WIND_FREQUENCY = 80.0, 1.157  # [N], [Hz]: about one contact loss per cycle
+# [N], [Hz]: a span-passage-frequency pull on the wire strong enough to separate the bodies
+# in every cycle for the whole record (about six separations and re-contacts per cycle)
+WIND_AMPLITUDE, WIND_FREQUENCY = 150.0, 1.157
 
 
 def wind(t):
@@ -68,19 +70,30 @@ def reference_solve_ivp(params, scenario, wind_force, t_eval, z0):
         return min(force(z), params.k_int * (z[1] - z[0]))
 
     switch.terminal = True
+
+    def leave(t, z, contact):
+        return switch(t, z, contact)
+
+    def enter(t, z, contact):
+        return switch(t, z, contact)
+
+    leave.terminal = enter.terminal = True
+    leave.direction, enter.direction = -1, 1  # only the crossing that ends the branch
     z = z0
     t0, contact, out_t, out_f = 0.0, True, [], []
     while t0 < t_eval[-1]:
-        te = t_eval[t_eval >= t0]
-        sol = integrate.solve_ivp(rhs, (t0, t_eval[-1]), z, method="RK45", rtol=1e-8, atol=1e-12,
-                                  t_eval=te, args=(contact,), events=switch if unilateral else None)
+        t1 = min(t0 + 1.0, t_eval[-1])  # 1 s windows keep each restart's output bookkeeping small
+        te = t_eval[(t_eval >= t0) & (t_eval <= t1)]
+        sol = integrate.solve_ivp(rhs, (t0, t1), z, method="RK45", rtol=1e-8, atol=1e-12,
+                                  t_eval=te, args=(contact,), events=(leave if contact else enter) if unilateral else None)
         if np.size(sol.t):
             out_t.append(sol.t)
             out_f.append(C @ sol.y if contact else np.zeros(sol.t.size))
         if sol.status == 1:  # switch
             t0, z = sol.t_events[0][0], sol.y_events[0][0]
             contact = not contact
-            t0 += 1e-12
+        elif t1 < t_eval[-1]:
+            t0, z = t1, sol.y[:, -1] if np.size(sol.t) else z
         else:
             break
     t = np.concatenate(out_t)

@@ -24,7 +24,7 @@ from pantodyn.rom.excitation import (
 from pantodyn.rom.modal import CoupledModes, coupled_modes, uncoupled_natural_frequency
 from pantodyn.rom.model import contact_force_map, penetration_map, state_matrices, static_equilibrium
 from pantodyn.rom.parameters import ROMParameters, Scenario
-from pantodyn.rom.time_domain import _GAUSS, Branch, magnus_transition, solve_piecewise
+from pantodyn.rom.time_domain import _GAUSS, Branch, SwitchingFunction, magnus_transition, solve_piecewise
 
 #: Samples per period required at the highest excitation frequency. Ten samples keep the
 #: zero-order-hold input within 1.6 % in amplitude of the harmonic it samples
@@ -317,8 +317,7 @@ def _simulate(
     C_F, D_F = contact_force_map(params)
     C_d, D_d = penetration_map()
 
-    def switching(z, uu):
-        return np.minimum(z @ C_F + uu @ D_F, params.k_int * (z @ C_d + uu @ D_d))
+    switching = SwitchingFunction(((C_F, D_F), (params.k_int * C_d, params.k_int * D_d)))
 
     # start from the static equilibrium under the loads at t = 0 (causal: a later change of
     # the input is a transient the analysis window can exclude)

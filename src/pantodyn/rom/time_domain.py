@@ -124,6 +124,39 @@ def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int
     return np.concatenate([Z.transpose(1, 0, 2).reshape(-1, n), starts[-1:]])[: W + 1]
 
 
+@dataclass(frozen=True)
+class SwitchingFunction:
+    """s(z, u) = min_i (C_i z + D_i u): positive exactly when the bodies are in contact.
+
+    Continuous and piecewise linear in the state, so a switching instant is a root of s
+    along the solution. ``pieces`` is a sequence of (C_i, D_i) row-vector pairs.
+    """
+
+    pieces: tuple
+
+    def __call__(self, z, u):
+        return np.min([z @ C + u @ D for C, D in self.pieces], axis=0)
+
+    def along(self, coeffs: np.ndarray, u: np.ndarray):
+        """Scalar function tau -> s(z(tau), u) for z(tau) = sum_n coeffs[n] tau^n (Horner)."""
+        polys = []
+        for C, D in self.pieces:
+            c = coeffs @ C
+            c[0] += u @ D
+            polys.append(c[::-1].tolist())
+
+        def value(tau):
+            out = math.inf
+            for c in polys:
+                acc = 0.0
+                for a in c:
+                    acc = acc * tau + a
+                out = min(out, acc)
+            return out
+
+        return value
+
+
 @dataclass
 class Branch:
     """One linear branch of the model (contact or free flight) on the time grid."""
@@ -218,29 +251,30 @@ def solve_piecewise(
     return sol
 
 
-def _taylor_states(X: np.ndarray, z: np.ndarray, u: np.ndarray, h: float):
-    """Polynomial z(tau) = sum_n tau^n X^n [z; u] / n! of the held-input solution, tau <= h.
+def _taylor_coefficients(X: np.ndarray, z: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
+    """Coefficients c_n = (X^n [z; u] / n!)[:4] of the held-input solution z(tau) = sum c_n tau^n.
 
-    Returns a callable tau -> z(tau). With X frozen over the step it is the exact
-    exponential, truncated where (||X||_scaled h)^n / n! < 1e-17.
+    With X frozen over the step this is the exact exponential, truncated where the bound
+    (w h)^n / n! on the relative size of the next term (w: largest modal rate) drops below
+    1e-17 for every tau <= h.
     """
+    w_rate = float(np.sqrt(max(np.abs(X[2:N_STATES, :2]).max(), 1e-30)))
+    scale = max(w_rate * h, 1e-3)
     w = np.concatenate([z, u])
-    rate = float(np.sqrt(max(np.abs(X[2:N_STATES, :2]).max(), 1e-30))) * h + float(np.abs(X[:N_STATES, N_STATES:]).max() > 0)
-    terms, n, term_size = [w], 1, 1.0
-    while term_size > 1e-17 or n < 4:
+    terms, bound, n = [w], 1.0, 1
+    while n < 4 or bound > 1e-17:
         w = X @ w / n
         terms.append(w)
-        term_size *= max(rate, 1e-3) / n
+        bound *= scale / n
         n += 1
         if n > 60:
             break
-    coeffs = np.array(terms)[:, :N_STATES]  # (n_terms, 4)
+    return np.array(terms)[:, :N_STATES]
+
+
+def _polynomial(coeffs: np.ndarray):
     powers = np.arange(coeffs.shape[0])
-
-    def states(tau):
-        return (tau ** powers) @ coeffs
-
-    return states
+    return lambda tau: (tau**powers) @ coeffs
 
 
 def _past_the_root(s_of, tau, upper, step, entering):
@@ -269,7 +303,8 @@ def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
     xtol = 1e-13 * dt
     for _ in range(_MAX_SWITCHES_PER_STEP):
         br = branches[mode]
-        poly = _taylor_states(br.generator(t, remaining), z_cur, u_k, remaining)
+        coeffs = _taylor_coefficients(br.generator(t, remaining), z_cur, u_k, remaining)
+        poly = _polynomial(coeffs)
         # time-invariant: the polynomial is the exact solution; else the Magnus sub-step
         exact = poly if br.time_invariant else (lambda tau: br.substep(t, tau, z_cur, u_k))
 
@@ -284,7 +319,7 @@ def _resolve_step(branches, switching, mode, t0, dt, z_start, u_k, sol):
         if not mode and s0 > 0:  # round-off at a switch: already in contact
             tau = 0.0
         else:
-            s_poly = lambda tau: float(switching(poly(tau), u_k))
+            s_poly = switching.along(coeffs, u_k)
             if s_poly(remaining) * s0 <= 0:
                 tau = optimize.brentq(s_poly, 0.0, remaining, xtol=xtol)
             else:
