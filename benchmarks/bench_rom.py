@@ -83,7 +83,7 @@ def reference_solve_ivp(params, scenario, wind_force, t_eval, z0):
     t0, contact, out_t, out_f = 0.0, True, [], []
     while t0 < t_eval[-1]:
         t1 = min(t0 + 1.0, t_eval[-1])  # 1 s windows keep each restart's output bookkeeping small
-        te = t_eval[(t_eval >= t0) & (t_eval <= t1)]
+        te = np.unique(np.append(t_eval[(t_eval >= t0) & (t_eval <= t1)], t1))  # ends at t1 for the restart
         sol = integrate.solve_ivp(rhs, (t0, t1), z, method="RK45", rtol=1e-8, atol=1e-12,
                                   t_eval=te, args=(contact,), events=(leave if contact else enter) if unilateral else None)
         if np.size(sol.t):
