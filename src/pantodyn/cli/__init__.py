@@ -32,6 +32,8 @@ COMMANDS = {
     "modes": "pantodyn.cli.modes:modes",
     "degradation": "pantodyn.cli.degradation:degradation",
     "wind-study": "pantodyn.cli.wind_study:wind_study",
+    "defects": "pantodyn.cli.defects:defects",
+    "fe-wind": "pantodyn.cli.fe_wind:fe_wind",
 }
 
 

@@ -204,7 +204,8 @@ def build_defect_cases(preset: str = "en50318-2002", defects: DefectParameters |
                              "(the defect span needs a neighbour on each side)")
     intact = build_catenary(pr.catenary, element_length)
     n = intact.layout.n_spans
-    span = default_span(intact) if defects.span is None else defects.span
+    # default: first span of the default analysis section (5 of 10), kept an inner span
+    span = min(max(default_span(intact), 2), n - 1) if defects.span is None else defects.span
     if not 2 <= span <= n - 1:
         raise ParameterError(f"span = {span!r}: out of range; allowed range [2, {n - 1}] [-] (an inner span)")
     idx = _span_droppers(intact, span)
