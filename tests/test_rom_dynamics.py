@@ -222,3 +222,49 @@ def test_reproducible_with_seed(baseline):
     assert np.array_equal(a.contact_force, b.contact_force)
     c = simulate(params, sc.replace(seed=4))
     assert not np.array_equal(a.contact_force, c.contact_force)
+
+
+def test_unilateral_switching_instants_match_an_independent_event_solve(baseline):
+    """Separation and re-contact instants against scipy's DOP853 (rtol 1e-12) with terminal
+    events, for a wind step that makes the head bounce along the wire with contact damping."""
+    params, scenario = baseline
+    p = params.replace(c_int=20.0)
+    q0, t_step = 150.0, 0.5
+    step = lambda t: np.where(t >= t_step - 1e-9, q0, 0.0)
+    # 0.1 ms output step: the shortest flight of this bounce sequence lasts 0.77 ms, and
+    # excursions shorter than one step are not resolved by design (see time_domain docs)
+    result = simulate(p, quiet(scenario, duration=1.5, time_step=1e-4, contact_law="unilateral"), wind_force=step)
+    C, _ = contact_force_map(p)
+    mats = {c: state_matrices(p, p.k_c, c) for c in (True, False)}
+
+    def rhs(t, z, contact):
+        A, B = mats[contact]
+        return A @ z + B @ np.array([q0 if t >= t_step else 0.0, p.F_up, 0.0, 0.0])
+
+    def s(t, z, contact):
+        return min(C @ z, p.k_int * (z[1] - z[0]))
+
+    leave = lambda t, z, c: s(t, z, c)
+    enter = lambda t, z, c: s(t, z, c)
+    leave.terminal = enter.terminal = True
+    leave.direction, enter.direction = -1, 1
+    z = result.dataset[["x_c", "x_p", "v_c", "v_p"]].to_array().values[:, 0]
+    contact, separations, recontacts = True, [], []
+    for a, b in [(0.0, t_step), (t_step, 1.5)]:  # restart at the input discontinuity
+        t = a
+        while t < b:
+            sol = integrate.solve_ivp(rhs, (t, b), z, method="DOP853", rtol=1e-12, atol=1e-15,
+                                      args=(contact,), events=leave if contact else enter)
+            if sol.status == 1:
+                t, z = sol.t_events[0][0], sol.y_events[0][0]
+                (separations if contact else recontacts).append(t)
+                contact = not contact
+            else:
+                t, z = b, sol.y[:, -1]
+    assert len(separations) >= 10
+    assert len(result.separation_times) == len(separations)
+    assert len(result.recontact_times) == len(recontacts)
+    # both locate roots of the same function on (nearly) exact solutions: DOP853 at 1e-12
+    # carries ~1e-11 relative error in the state, i.e. ~1e-9 s in the instants
+    assert np.max(np.abs(np.array(result.separation_times) - separations)) < 1e-8
+    assert np.max(np.abs(np.array(result.recontact_times) - recontacts)) < 1e-8
