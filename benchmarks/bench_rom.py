@@ -110,11 +110,14 @@ def time_core(params, scenario, repeat):
     Phi, Gam = magnus_transition(A, A, B, scenario.time_step)
     u = np.tile([0.0, params.F_up, 0.0, 0.0], (int(scenario.duration / scenario.time_step), 1))
     g = u @ Gam.T
+    from threadpoolctl import threadpool_limits
+
     walls = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        propagate_linear(Phi[None], g, np.zeros(4))
-        walls.append(time.perf_counter() - start)
+    with threadpool_limits(limits=1, user_api="blas"):  # as inside simulate()
+        for _ in range(repeat):
+            start = time.perf_counter()
+            propagate_linear(Phi[None], g, np.zeros(4))
+            walls.append(time.perf_counter() - start)
     return statistics.median(walls)
 
 
