@@ -24,11 +24,18 @@ with W = G^T S^{-1} G from :class:`~pantodyn.catenary.integrator.LocalInverse`; 
 alpha_f-weighted balance like the internal forces, (1 - alpha_f) f_{n+1} + alpha_f f_n. The
 correction a = a0 + (1 - alpha_f) S^{-1} G phi touches a window of O(10) stations, so the cost
 per step is O(n_dof) with a small constant and nothing is refactorised.
+
+Backends: the step loop runs compiled (numba, :mod:`pantodyn.catenary._kernels`, in chunks
+of ``progress_every`` steps) when numba is installed, else as the numpy / LAPACK loop below;
+both do the same operations and agree to rounding. ``backend`` (or the environment variable
+``PANTODYN_FE_BACKEND``) = ``"auto"`` (default), ``"numba"`` or ``"numpy"`` chooses.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +84,32 @@ class RawHistory:
     unconverged_steps: int
     general_steps: int
     window_radius: int
+    backend: str = "numpy"          # step loop that ran: "numba" (compiled) or "numpy"
+    compile_seconds: float = 0.0    # numba import + kernel load / compilation in this run [s]
+
+
+#: Backends of the step loop (module docstring).
+BACKENDS = ("auto", "numba", "numpy")
+
+
+def numba_available() -> bool:
+    """True when numba can be imported (checked without importing it)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def resolve_backend(backend: str | None = None) -> str:
+    """"numba" or "numpy" for a requested backend (None: ``$PANTODYN_FE_BACKEND`` or "auto")."""
+    name = backend if backend is not None else os.environ.get("PANTODYN_FE_BACKEND", "auto")
+    name = str(name).strip().lower() or "auto"
+    if name not in BACKENDS:
+        raise ParameterError(f"backend = {name!r}: must be one of {', '.join(BACKENDS)}")
+    if name == "numpy":
+        return "numpy"
+    if not numba_available():
+        if name == "numba":
+            raise ParameterError("backend = 'numba': numba is not installed (pip install 'pantodyn[fast]')")
+        return "numpy"
+    return "numba"
 
 
 class TimeIntegrator:
@@ -98,10 +131,14 @@ class TimeIntegrator:
         Generalised-alpha rho_inf [-].
     window_tolerance : float
         Truncation of the local inverse [-].
+    backend : str, optional
+        Step loop: "auto" (numba when installed), "numba" or "numpy"; default
+        ``$PANTODYN_FE_BACKEND`` or "auto" (module docstring).
     """
 
     def __init__(self, model: CatenaryModel, pantographs, speed: float, penalty_stiffness: float,
-                 time_step: float, spectral_radius: float = 0.8, window_tolerance: float = 1e-13):
+                 time_step: float, spectral_radius: float = 0.8, window_tolerance: float = 1e-13,
+                 backend: str | None = None):
         if not pantographs:
             raise ParameterError("pantographs: at least one pantograph is required")
         for p in pantographs:
@@ -169,9 +206,32 @@ class TimeIntegrator:
         self._x = mesh.x.tolist()
         self._l = mesh.element_length.tolist()
         self._us = model.static.displacement
+        self.backend = resolve_backend(backend)
+        #: compiled backend only: flush subnormals to zero in the step loop (see _kernels)
+        self.flush_subnormals = True
+        if self.backend == "numba" and self.solver.kd > 5:   # the compiled sweeps are written for kd <= 5
+            if backend == "numba":
+                raise ParameterError(f"backend = 'numba': half-bandwidth {self.solver.kd} > 5 is not compiled")
+            self.backend = "numpy"
 
 
     # ------------------------------------------------------------------ helpers
+    def _compiled_arrays(self, kern) -> dict:
+        """Arrays of the compiled step loop (factor sweeps, DIA stiffness, contact windows); cached."""
+        fa = getattr(self, "_fa", None)
+        if fa is None:
+            G, R, rd = kern.factor_arrays(self.solver.factor)
+            act = self.active_set
+            c = np.ascontiguousarray
+            fa = dict(G=G, R=R, rd=rd, D=kern.band_diagonals(self.Kneg), f_const=c(self.f_const),
+                      x=c(self.model.mesh.x, dtype=float), l=c(self.model.mesh.element_length, dtype=float),
+                      Z2=c(act.Z2), E=c(act.element_columns), Dz=c(act.Dz),
+                      dstart=c(act.dstart, dtype=np.int64), wdd=c(act.wdd), ic=c(self.ic, dtype=np.int64),
+                      im=c(self.im, dtype=np.int64), sup=c(self.model.support_contact_dofs, dtype=np.int64),
+                      mask=c(self.free_mask, dtype=float), us=c(self._us, dtype=float))
+            self._fa = fa
+        return fa
+
     def _geometry(self, position: float, element: int):
         """(element, N6 masked, static wire height) at ``position`` or None off the line.
 
@@ -301,6 +361,67 @@ class TimeIntegrator:
         unconverged = general_steps = 0
         speed = self.speed
         any_slack_prev = bool(slack_prev.any())
+
+        if self.backend == "numba":
+            import time as _time
+
+            t_import = _time.perf_counter()
+            from pantodyn.catenary import _kernels as kern
+
+            fa = self._compiled_arrays(kern)
+            n_st = model.mesh.n_stations
+            cf = np.array([dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed])
+            g_on = np.array([g is not None for g in geom_prev])
+            g_el = np.array([0 if g is None else g[0] for g in geom_prev], dtype=np.int64)
+            g_N6 = np.array([np.zeros(6) if g is None else g[1] for g in geom_prev], dtype=float).reshape(n_p, 6)
+            pan_start = np.array([sl.start for sl in pan_slices], dtype=np.int64)
+            pan_size = np.array([sl.stop - sl.start for sl in pan_slices], dtype=np.int64)
+            ist = np.array([1 if any_slack_prev else 0, 0, 0], dtype=np.int64)
+            state = dict(u=u, v=v, a=a, Xp=Xp, lam_prev=lam_prev, g_on=g_on, g_el=g_el, g_N6=g_N6,
+                         elements=np.array(elements, dtype=np.int64), slack_prev=slack_prev.copy(),
+                         mu_prev=mu_prev, ist=ist)
+            work = dict(zp=np.zeros(n + 2 * kern.KD), r=np.empty(n), an=np.empty(n), delta=np.zeros(n),
+                        rng=np.array([n, 0], dtype=np.int64), save=np.empty((n_p, self.local.length + 4)))
+            chunk = max(int(progress_every), 1)
+            no_load = np.zeros((0, n_st))
+
+            def call(k0, k1, loads):
+                kern.run_steps(k0, k1, cf, loads, load_fn is not None, fa["f_const"], f_const is not None,
+                               fa["G"], fa["R"], fa["rd"], fa["D"], fa["x"], fa["l"], fa["mask"], fa["us"],
+                               x0, ystar_base, Gp, g0p, SpH, Tm, Ta, Hm, np.asarray(heads, dtype=np.int64),
+                               w_head, Sp_inv, pan_start, pan_size, blocks, fa["Z2"], fa["E"], fa["Dz"],
+                               fa["dstart"], fa["wdd"], fa["ic"], fa["im"], k_d, ystar_d, self.N_static, W,
+                               self.local.length, fa["sup"], state["u"], state["v"], state["a"], state["Xp"],
+                               state["lam_prev"], state["g_on"], state["g_el"], state["g_N6"],
+                               state["elements"], state["slack_prev"], state["mu_prev"], ist, slack_events,
+                               max_comp, rec_pos, rec_force, rec_pan, rec_sup, rec_slack, work["zp"],
+                               work["r"], work["an"], work["delta"], work["rng"], work["save"],
+                               self.flush_subnormals)
+
+            call(0, 0, no_load)   # zero steps: loads the cached kernels (or compiles them) and is timed
+            compile_s = _time.perf_counter() - t_import
+            k0 = 0
+            while k0 < n_steps:
+                k1 = min((k0 // chunk + 1) * chunk, n_steps)
+                if load_fn is None:
+                    loads = no_load
+                else:
+                    loads = np.empty((k1 - k0, n_st))
+                    for k in range(k0, k1):
+                        loads[k - k0] = load_fn(k)
+                call(k0, k1, loads)
+                k0 = k1
+                if progress is not None and k1 % progress_every == 0:
+                    progress(k1, n_steps)
+            if progress is not None:
+                progress(n_steps, n_steps)
+            return RawHistory(
+                time=dt * np.arange(n_t), position=rec_pos, contact_force=rec_force,
+                pantograph_displacement=rec_pan, support_uplift=rec_sup, slack_droppers=rec_slack,
+                dropper_slack_events=self._expand(slack_events), max_dropper_compression=self._expand(max_comp),
+                unconverged_steps=int(ist[1]), general_steps=int(ist[2]), window_radius=W, backend="numba",
+                compile_seconds=compile_s,
+            )
 
         for step in range(n_steps):
             # ---- linear trial a0 = S^-1 (f - K z) - y1 / mu

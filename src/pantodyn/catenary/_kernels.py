@@ -1,0 +1,730 @@
+"""Compiled (numba) step loop of the FE pantograph-catenary time integration.
+
+The kernels run the same generalised-alpha step as the numpy loop of
+:meth:`pantodyn.catenary.dynamics.TimeIntegrator.run` (same predictor, same linear trial,
+same local-inverse corrections and the same active-set iteration, see
+:mod:`pantodyn.catenary.dynamics` and :mod:`pantodyn.catenary.contact`), in chunks of steps
+so that the caller can report progress between chunks. What differs is only how the O(n)
+work is done:
+
+- the banded Cholesky back-substitution S x = b (S = U^T U, U from LAPACK dpbtrf) runs as two
+  sweeps written for half-bandwidth KD = 5 (4 DOFs per station, Hermite beams; a smaller
+  band is zero-padded), the last five unknowns kept in registers and the rows pre-scaled by
+  1 / U_jj, so that each row costs one fused multiply-add on the dependency chain;
+- the stiffness product K z runs in diagonal (DIA) form over the 11 diagonals of the band,
+  vectorised across rows;
+- the vector updates of the Newmark / generalised-alpha predictor and corrector are fused
+  into two passes;
+- on x86-64 the loop runs with subnormal numbers flushed to zero (MXCSR FTZ + DAZ, set on
+  entry and restored on exit of each chunk). Every implicit solve leaves an exponentially
+  decaying tail ahead of the pantograph that passes through the subnormal range
+  (|x| < 2.2e-308), and arithmetic on subnormals costs ~100 cycles per operation on the
+  dependency chain of the sweeps; flushing changes values by less than 2.2e-308 (absolute),
+  far below the rounding of every operation (1e-16 relative to |u| ~ 1e-2 m).
+
+Floating-point: the kernels are compiled with ``fastmath={"contract"}`` (fused multiply-add
+allowed, no reassociation, no change of NaN / inf semantics), so results differ from the numpy
+/ LAPACK loop only by rounding (relative 1e-15 per step; see
+tests/test_fe_backends.py for the measured agreement of whole runs).
+
+numba is optional (``pip install pantodyn[fast]``): without it :data:`AVAILABLE` is False
+and the integrator runs its numpy loop. Compiled code is cached on disk (``cache=True``), so
+only the first run on a machine pays the compilation.
+"""
+
+from __future__ import annotations
+
+import platform
+
+import numpy as np
+
+try:  # optional dependency
+    import numba as _numba
+except ImportError:  # pragma: no cover - exercised where numba is not installed
+    _numba = None
+
+#: True when numba is importable (the compiled backend can run).
+AVAILABLE = _numba is not None
+
+#: Half-bandwidth the compiled sweeps are written for; smaller bands are zero-padded.
+KD = 5
+#: Number of diagonals of the full band.
+NB = 2 * KD + 1
+#: Largest number of active-set passes per step (same as the numpy solver).
+MAX_PASSES = 25
+
+
+#: MXCSR bits flush-to-zero (15) and denormals-are-zero (6).
+FTZ_DAZ = 0x8040
+
+
+def _jit(fn):
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")(fn)
+
+
+def _mxcsr_intrinsics():
+    """(get, set) of the x86 MXCSR register as numba intrinsics; no-ops elsewhere."""
+    if _numba is None or platform.machine().lower() not in ("x86_64", "amd64"):
+        def get_mxcsr():
+            return 0
+
+        def set_mxcsr(value):
+            return None
+
+        return _jit(get_mxcsr), _jit(set_mxcsr)
+
+    from llvmlite import ir
+    from numba.core import cgutils, types
+    from numba.core.extending import intrinsic
+
+    def _call(builder, name, ptr):
+        fnty = ir.FunctionType(ir.VoidType(), [ir.IntType(8).as_pointer()])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
+        builder.call(fn, [builder.bitcast(ptr, ir.IntType(8).as_pointer())])
+
+    @intrinsic
+    def get_mxcsr(typingctx):
+        def codegen(context, builder, signature, args):
+            ptr = cgutils.alloca_once(builder, ir.IntType(32))
+            _call(builder, "llvm.x86.sse.stmxcsr", ptr)
+            return builder.zext(builder.load(ptr), ir.IntType(64))
+        return types.int64(), codegen
+
+    @intrinsic
+    def set_mxcsr(typingctx, value):
+        def codegen(context, builder, signature, args):
+            ptr = cgutils.alloca_once(builder, ir.IntType(32))
+            builder.store(builder.trunc(args[0], ir.IntType(32)), ptr)
+            _call(builder, "llvm.x86.sse.ldmxcsr", ptr)
+            return context.get_dummy_value()
+        return types.void(types.int64), codegen
+
+    return get_mxcsr, set_mxcsr
+
+
+_get_mxcsr, _set_mxcsr = _mxcsr_intrinsics()
+
+
+# ----------------------------------------------------------------------- set-up (numpy)
+def factor_arrays(factor: np.ndarray):
+    """Row-scaled sweep coefficients of a LAPACK upper band Cholesky factor.
+
+    Parameters
+    ----------
+    factor : array (kd + 1, n)
+        ``dpbtrf`` output, U[i, j] = factor[kd + i - j, j] (S = U^T U), kd <= KD.
+
+    Returns
+    -------
+    G : array (n, KD)
+        Forward sweep U^T y = b: y_j = b_j / U_jj - sum_m G[j, m] y_{j - KD + m}.
+    R : array (n, KD)
+        Backward sweep U x = y: x_i = y_i / U_ii - sum_k R[i, k - 1] x_{i + k}.
+    rdiag : array (n,)
+        1 / U_jj.
+    """
+    kd, n = factor.shape[0] - 1, factor.shape[1]
+    if kd > KD:
+        raise ValueError(f"half-bandwidth {kd} > {KD}")
+    rd = 1.0 / factor[kd]
+    G = np.zeros((n, KD))
+    R = np.zeros((n, KD))
+    for m in range(KD):
+        row = kd - KD + m           # U[j - KD + m, j] = factor[kd - KD + m, j]
+        if row < 0:
+            continue
+        G[:, m] = factor[row] * rd
+        G[: KD - m, m] = 0.0        # rows above the matrix (unreferenced corner of the factor)
+    for k in range(1, kd + 1):      # U[i, i + k] = factor[kd - k, i + k]
+        R[: n - k, k - 1] = factor[kd - k, k:] * rd[: n - k]
+    return G, R, rd
+
+
+def band_diagonals(matrix) -> np.ndarray:
+    """DIA form D[m, i] = A[i, i + m - KD] (m = 0 .. 2 KD) of a sparse matrix with band <= KD."""
+    coo = matrix.tocsr().tocoo()
+    off = coo.col - coo.row
+    if coo.nnz and np.abs(off).max() > KD:
+        raise ValueError(f"bandwidth {np.abs(off).max()} > {KD}")
+    D = np.zeros((NB, matrix.shape[0]))
+    D[KD + off, coo.row] = coo.data
+    return D
+
+
+# ----------------------------------------------------------------------- O(n) kernels
+@_jit
+def band_matvec(D, zp, out):
+    """out = A z with A in DIA form (:func:`band_diagonals`), zp = z padded by KD zeros each side."""
+    n = out.size
+    for i in range(n):
+        s = 0.0
+        for m in range(NB):
+            s += D[m, i] * zp[i + m]
+        out[i] = s
+
+
+@_jit
+def band_solve(G, R, rd, b, x):
+    """x = S^-1 b with the sweep coefficients of :func:`factor_arrays` (b is overwritten)."""
+    n = b.size
+    x1 = x2 = x3 = x4 = x5 = 0.0
+    for j in range(n):
+        g = G[j]
+        s = b[j] * rd[j] - g[0] * x5 - g[1] * x4 - g[2] * x3 - g[3] * x2 - g[4] * x1
+        b[j] = s
+        x5 = x4
+        x4 = x3
+        x3 = x2
+        x2 = x1
+        x1 = s
+    x1 = x2 = x3 = x4 = x5 = 0.0
+    for i in range(n - 1, -1, -1):
+        r = R[i]
+        s = b[i] * rd[i] - r[4] * x5 - r[3] * x4 - r[2] * x3 - r[1] * x2 - r[0] * x1
+        x[i] = s
+        x5 = x4
+        x4 = x3
+        x3 = x2
+        x2 = x1
+        x1 = s
+
+
+@_jit
+def _solve_trial(G, R, rd, b, a, v, y_a, y_v, an):
+    """an = S^-1 b + y_a a + y_v v (b is overwritten); the update rides on the backward sweep."""
+    n = b.size
+    x1 = x2 = x3 = x4 = x5 = 0.0
+    for j in range(n):
+        g = G[j]
+        s = b[j] * rd[j] - g[0] * x5 - g[1] * x4 - g[2] * x3 - g[3] * x2 - g[4] * x1
+        b[j] = s
+        x5 = x4
+        x4 = x3
+        x3 = x2
+        x2 = x1
+        x1 = s
+    x1 = x2 = x3 = x4 = x5 = 0.0
+    for i in range(n - 1, -1, -1):
+        r = R[i]
+        s = b[i] * rd[i] - r[4] * x5 - r[3] * x4 - r[2] * x3 - r[1] * x2 - r[0] * x1
+        an[i] = (s + y_a * a[i]) + y_v * v[i]
+        x5 = x4
+        x4 = x3
+        x3 = x2
+        x2 = x1
+        x1 = s
+
+
+# ----------------------------------------------------------------------- small pieces
+@_jit
+def _geometry(pos, element, x, l, mask, us, N6):
+    """(on line, element, static wire height) at ``pos``; fills N6 (masked Hermite functions)."""
+    n_el = l.size
+    if pos < x[0] or pos > x[x.size - 1]:
+        return False, element, 0.0
+    e = min(max(element, 0), n_el - 1)
+    while e < n_el - 1 and pos >= x[e + 1]:
+        e += 1
+    while e > 0 and pos < x[e]:
+        e -= 1
+    le = l[e]
+    xi = (pos - x[e]) / le
+    xi2 = xi * xi
+    xi3 = xi2 * xi
+    d = 4 * e
+    N6[0] = (1 - 3 * xi2 + 2 * xi3) * mask[d]
+    N6[1] = le * (xi - 2 * xi2 + xi3) * mask[d + 1]
+    N6[2] = 0.0
+    N6[3] = 0.0
+    N6[4] = (3 * xi2 - 2 * xi3) * mask[d + 4]
+    N6[5] = le * (xi3 - xi2) * mask[d + 5]
+    ws = 0.0
+    for k in range(6):
+        ws += N6[k] * us[d + k]
+    return True, e, ws
+
+
+@_jit
+def _quad4(N6a, B, N6b):
+    """N4a . B . N4b with N4 = N6[[0, 1, 4, 5]]."""
+    out = 0.0
+    for c in range(4):
+        cb = c if c < 2 else c + 2
+        t = 0.0
+        for r in range(4):
+            ra = r if r < 2 else r + 2
+            t += N6a[ra] * B[r, c]
+        out += t * N6b[cb]
+    return out
+
+
+@_jit
+def _entry(row, col, Z2, W, L):
+    """S^-1[row, col] from the truncated columns (col a contact-wire w or theta DOF)."""
+    s = col // 4
+    kind = col - 4 * s
+    off = row - 4 * (s - W)
+    if off < 0 or off >= L:
+        return 0.0
+    return Z2[s, kind, off]
+
+
+@_jit
+def _contact_contact(ei, N6i, ej, N6j, blocks, Z2, W, L):
+    if ei == ej:
+        return _quad4(N6i, blocks[ei], N6j)
+    if abs(ei - ej) > W + 2:
+        return 0.0
+    B = np.empty((4, 4))
+    for r in range(4):
+        dr = 4 * ei + (r if r < 2 else r + 2)
+        for c in range(4):
+            dc = 4 * ej + (c if c < 2 else c + 2)
+            B[r, c] = _entry(dr, dc, Z2, W, L)
+    return _quad4(N6i, B, N6j)
+
+
+@_jit
+def _contact_dropper(e, N6, j, Dz, dstart, L):
+    off = 4 * e - dstart[j]
+    if off < 0 or off + 6 > L:
+        return 0.0
+    s = 0.0
+    for k in range(6):
+        s += N6[k] * Dz[j, off + k]
+    return s
+
+
+@_jit
+def _dropper_dropper(j, k, Dz, dstart, wdd, ic, im, L):
+    if j == k:
+        return wdd[j]
+    oc = ic[j] - dstart[k]
+    om = im[j] - dstart[k]
+    if oc < 0 or oc >= L:
+        return 0.0
+    return Dz[k, oc] - Dz[k, om]
+
+
+@_jit
+def _add_contact(target, e, N6, weight, E, W, L, rng):
+    """target += weight S^-1 (N on element e), truncated; widens the touched range rng = [lo, hi)."""
+    n = target.size
+    lo = 4 * (e - W)
+    w0 = weight * N6[0]
+    w1 = weight * N6[1]
+    w2 = weight * N6[4]
+    w3 = weight * N6[5]
+    a = max(lo, 0)
+    b = min(lo + L + 4, n)
+    Ee = E[e]
+    for t in range(a, b):
+        k = t - lo
+        target[t] += w0 * Ee[0, k] + w1 * Ee[1, k] + w2 * Ee[2, k] + w3 * Ee[3, k]
+    rng[0] = min(rng[0], a)
+    rng[1] = max(rng[1], b)
+
+
+@_jit
+def _add_dropper(target, j, weight, Dz, dstart, L, rng):
+    n = target.size
+    lo = dstart[j]
+    a = max(lo, 0)
+    b = min(lo + L, n)
+    for t in range(a, b):
+        target[t] += weight * Dz[j, t - lo]
+    rng[0] = min(rng[0], a)
+    rng[1] = max(rng[1], b)
+
+
+@_jit
+def _dense_solve(A, b):
+    """Solve A x = b (small, dense) by LU with partial pivoting (as LAPACK dgesv); A, b overwritten."""
+    m = b.size
+    for k in range(m):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, m):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        if p != k:
+            for j in range(m):
+                t = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = t
+            t = b[k]
+            b[k] = b[p]
+            b[p] = t
+        piv = A[k, k]
+        for i in range(k + 1, m):
+            f = A[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, m):
+                    A[i, j] -= f * A[k, j]
+                b[i] -= f * b[k]
+    x = np.empty(m)
+    for i in range(m - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, m):
+            s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]
+    return x
+
+
+@_jit
+def _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_guess, c_y, one_af, bdt2, k_s, k_d, ystar_d,
+                heads, Sp, blocks, Z2, E, Dz, dstart, wdd, ic, im, W, L,
+                delta, rng, deltap, lam, mu, act_c, act_d, new_c, new_d):
+    """Forces of one step (:meth:`pantodyn.catenary.contact.ActiveSetSolver.solve`).
+
+    On return lam, mu, act_d (slack set) and delta = (1 - alpha_f) S^-1 G phi hold the result;
+    delta is nonzero only in rng = [lo, hi) and must be all zero on entry. Returns converged.
+    """
+    n_p = y0_c.size
+    nd = k_d.size
+    npn = deltap.size
+    for i in range(n_p):
+        act_c[i] = (ystar_c[i] - y0_c[i]) > 0
+    for j in range(nd):
+        act_d[j] = (k_d[j] * (yd0[j] - ystar_d[j]) > 0) or slack_guess[j]
+    converged = False
+    C = np.empty(n_p, np.int64)
+    D = np.empty(nd, np.int64)
+    for _ in range(MAX_PASSES):
+        nc = 0
+        for i in range(n_p):
+            if act_c[i]:
+                C[nc] = i
+                nc += 1
+        ndd = 0
+        for j in range(nd):
+            if act_d[j]:
+                D[ndd] = j
+                ndd += 1
+        m = nc + ndd
+        for t in range(rng[0], rng[1]):
+            delta[t] = 0.0
+        rng[0] = delta.size
+        rng[1] = 0
+        for i in range(n_p):
+            lam[i] = 0.0
+        for j in range(nd):
+            mu[j] = 0.0
+        for q in range(npn):
+            deltap[q] = 0.0
+        if m:
+            Wm = np.empty((m, m))
+            for a in range(nc):
+                i = C[a]
+                for b in range(a, nc):
+                    j = C[b]
+                    w = Sp[heads[i], heads[j]]
+                    if on[i] and on[j]:
+                        w += _contact_contact(el[i], N6c[i], el[j], N6c[j], blocks, Z2, W, L)
+                    Wm[a, b] = w
+                    Wm[b, a] = w
+                for b in range(ndd):
+                    w = _contact_dropper(el[i], N6c[i], D[b], Dz, dstart, L) if on[i] else 0.0
+                    Wm[a, nc + b] = w
+                    Wm[nc + b, a] = w
+            for a in range(ndd):
+                for b in range(a, ndd):
+                    w = _dropper_dropper(D[a], D[b], Dz, dstart, wdd, ic, im, L)
+                    Wm[nc + a, nc + b] = w
+                    Wm[nc + b, nc + a] = w
+            kap = np.empty(m)
+            rhs = np.empty(m)
+            for a in range(nc):
+                kap[a] = -k_s
+                rhs[a] = kap[a] * (y0_c[C[a]] - ystar_c[C[a]])
+            for b in range(ndd):
+                kap[nc + b] = k_d[D[b]]
+                rhs[nc + b] = kap[nc + b] * (yd0[D[b]] - ystar_d[D[b]])
+            A = np.empty((m, m))
+            for a in range(m):
+                ca = -c_y * kap[a]
+                for b in range(m):
+                    A[a, b] = ca * Wm[a, b]
+                A[a, a] += 1.0
+            if m == 1:
+                phi = np.empty(1)
+                phi[0] = rhs[0] / A[0, 0]
+            else:
+                phi = _dense_solve(A, rhs)
+            for a in range(nc):
+                i = C[a]
+                f = phi[a]
+                lam[i] = f
+                if on[i]:
+                    _add_contact(delta, el[i], N6c[i], one_af * f, E, W, L, rng)
+                wf = one_af * f
+                for q in range(npn):
+                    deltap[q] -= wf * Sp[q, heads[i]]
+            for b in range(ndd):
+                mu[D[b]] = phi[nc + b]
+            for b in range(ndd):
+                _add_dropper(delta, D[b], one_af * phi[nc + b], Dz, dstart, L, rng)
+        same = True
+        for i in range(n_p):
+            y = y0_c[i] - bdt2 * deltap[heads[i]]
+            if on[i]:
+                d = 4 * el[i]
+                s = 0.0
+                for k in range(6):
+                    s += N6c[i, k] * delta[d + k]
+                y += bdt2 * s
+            new_c[i] = (ystar_c[i] - y) > 0
+            same = same and (new_c[i] == act_c[i])
+        for j in range(nd):
+            yd = yd0[j] + bdt2 * (delta[ic[j]] - delta[im[j]])
+            new_d[j] = k_d[j] * (yd - ystar_d[j]) > 0
+            same = same and (new_d[j] == act_d[j])
+        if same:
+            converged = True
+            break
+        for i in range(n_p):
+            act_c[i] = new_c[i]
+        for j in range(nd):
+            act_d[j] = new_d[j]
+    return converged
+
+
+# ----------------------------------------------------------------------- the step loop
+@_jit
+def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
+              G, R, rd, D, x, l, mask, us, x0, ystar_base,
+              Gp, g0p, SpH, Tm, Ta, Hm, heads, w_head, Sp, pan_start, pan_size,
+              blocks, Z2, E, Dz, dstart, wdd, ic, im, k_d, ystar_d, N_static, W, L, sup,
+              u, v, a, Xp, lam_prev, g_on, g_el, g_N6, elements, slack_prev, mu_prev, ist,
+              slack_events, max_comp, rec_pos, rec_force, rec_pan, rec_sup, rec_slack,
+              zp, r, an, delta, rng, save, flush):
+    """Integrate steps k0 .. k1 - 1 in place (state, records); see the module docstring.
+
+    ``flush``: run with subnormals flushed to zero (module docstring); MXCSR is restored on exit.
+
+    cf = (dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed);
+    ist = (any slack at the previous step, unconverged steps, active-set steps);
+    loads[step - k0] = external nodal forces on the contact-wire nodes (when has_load).
+    """
+    dt, af, one_af, c_y, bdt2 = cf[0], cf[1], cf[2], cf[3], cf[4]
+    cu, vc, gdt, z_v, z_a = cf[5], cf[6], cf[7], cf[8], cf[9]
+    y_a, y_v, k_s, speed = cf[10], cf[11], cf[12], cf[13]
+    n = u.size
+    n_p = x0.size
+    nd = ic.size
+    npn = g0p.size
+    n_st = x.size
+    nX = Xp.size
+    a0p = np.empty(npn)
+    ap = np.empty(npn)
+    Xn = np.empty(nX)
+    qh0 = np.empty(n_p)
+    y0_c = np.empty(n_p)
+    ystar_c = np.empty(n_p)
+    pos = np.empty(n_p)
+    lam = np.zeros(n_p)
+    on = np.zeros(n_p, np.bool_)
+    el = np.zeros(n_p, np.int64)
+    N6c = np.zeros((n_p, 6))
+    yd0 = np.empty(nd)
+    slack_now = np.zeros(nd, np.bool_)
+    mu_now = np.zeros(nd)
+    act_c = np.zeros(n_p, np.bool_)
+    new_c = np.zeros(n_p, np.bool_)
+    new_d = np.zeros(nd, np.bool_)
+    deltap = np.zeros(npn)
+    save_lo = np.zeros(n_p, np.int64)
+    save_hi = np.zeros(n_p, np.int64)
+    crng = np.zeros(2, np.int64)
+    any_slack_prev = ist[0] != 0
+    mxcsr = _get_mxcsr()
+    if flush:
+        _set_mxcsr(mxcsr | FTZ_DAZ)
+
+    for step in range(k0, k1):
+        # ---- linear trial a0 = S^-1 (f - K z) - y1 / mu
+        for i in range(n):
+            zp[KD + i] = (u[i] + z_v * v[i]) + z_a * a[i]
+        band_matvec(D, zp, r)
+        if has_fconst:
+            for i in range(n):
+                r[i] += f_const[i]
+        if has_load:
+            for st in range(n_st):
+                r[4 * st] += loads[step - k0, st]
+        for i in range(n_p):
+            if g_on[i] and lam_prev[i] != 0.0:
+                d = 4 * g_el[i]
+                cl = af * lam_prev[i]
+                for k in range(6):
+                    r[d + k] += cl * g_N6[i, k]
+        if any_slack_prev:
+            for j in range(nd):
+                if slack_prev[j]:
+                    r[ic[j]] += af * mu_prev[j]
+                    r[im[j]] -= af * mu_prev[j]
+        _solve_trial(G, R, rd, r, a, v, y_a, y_v, an)
+        for q in range(npn):
+            s = g0p[q]
+            t = 0.0
+            for cc in range(nX):
+                t += Gp[q, cc] * Xp[cc]
+            h = 0.0
+            for i in range(n_p):
+                h += SpH[q, i] * lam_prev[i]
+            a0p[q] = (s + t) - af * h
+        for i in range(n_p):
+            t = 0.0
+            for cc in range(nX):
+                t += Hm[i, cc] * Xp[cc]
+            qh0[i] = t + bdt2 * a0p[heads[i]]
+
+        # ---- contact geometry and trial functionals
+        tt = (step + 1) * dt
+        for i in range(n_p):
+            pos[i] = x0[i] + speed * tt
+            ok, e, ws = _geometry(pos[i], elements[i], x, l, mask, us, N6c[i])
+            on[i] = ok
+            yw = 0.0
+            if ok:
+                elements[i] = e
+                el[i] = e
+                d = 4 * e
+                s1 = 0.0
+                s2 = 0.0
+                s3 = 0.0
+                s4 = 0.0
+                for k in range(6):
+                    s1 += N6c[i, k] * u[d + k]
+                    s2 += N6c[i, k] * v[d + k]
+                    s3 += N6c[i, k] * a[d + k]
+                    s4 += N6c[i, k] * an[d + k]
+                yw = s1 + dt * s2 + cu * s3 + bdt2 * s4
+            else:
+                ws = 0.0
+            y0_c[i] = yw - qh0[i]
+            ystar_c[i] = ystar_base[i] - ws
+
+        fast = not any_slack_prev
+        if fast and n_p > 1:
+            for i in range(n_p):
+                for j in range(i + 1, n_p):
+                    if on[i] and on[j] and abs(el[i] - el[j]) <= W + 2:
+                        fast = False
+        if fast:
+            for i in range(n_p):
+                lam[i] = 0.0
+                save_lo[i] = 0
+                save_hi[i] = 0
+                pen = ystar_c[i] - y0_c[i]
+                if pen <= 0.0:
+                    continue
+                w_ii = w_head[i]
+                if on[i]:
+                    w_ii += _quad4(N6c[i], blocks[el[i]], N6c[i])
+                lam[i] = k_s * pen / (1.0 + k_s * c_y * w_ii)
+                if on[i]:
+                    lo = 4 * (el[i] - W)
+                    aa = max(lo, 0)
+                    bb = min(lo + L + 4, n)
+                    for ti in range(aa, bb):
+                        save[i, ti - aa] = an[ti]
+                    save_lo[i] = aa
+                    save_hi[i] = bb
+                    crng[0] = n
+                    crng[1] = 0
+                    _add_contact(an, el[i], N6c[i], one_af * lam[i], E, W, L, crng)
+            for j in range(nd):   # k_d > 0: slack iff y > y*
+                uc = ((u[ic[j]] + dt * v[ic[j]]) + cu * a[ic[j]]) + bdt2 * an[ic[j]]
+                um = ((u[im[j]] + dt * v[im[j]]) + cu * a[im[j]]) + bdt2 * an[im[j]]
+                if uc - um > ystar_d[j]:
+                    fast = False
+                    break
+            if not fast:      # a dropper went slack: undo the contact corrections, use the active set
+                for i in range(n_p - 1, -1, -1):
+                    for ti in range(save_lo[i], save_hi[i]):
+                        an[ti] = save[i, ti - save_lo[i]]
+            else:
+                for j in range(nd):
+                    slack_now[j] = slack_prev[j]
+                    mu_now[j] = mu_prev[j]
+        if not fast:
+            ist[2] += 1
+            for j in range(nd):
+                uc = ((u[ic[j]] + dt * v[ic[j]]) + cu * a[ic[j]]) + bdt2 * an[ic[j]]
+                um = ((u[im[j]] + dt * v[im[j]]) + cu * a[im[j]]) + bdt2 * an[im[j]]
+                yd0[j] = uc - um
+            ok = _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_prev, c_y, one_af, bdt2, k_s, k_d,
+                             ystar_d, heads, Sp, blocks, Z2, E, Dz, dstart, wdd, ic, im, W, L,
+                             delta, rng, deltap, lam, mu_now, act_c, slack_now, new_c, new_d)
+            if not ok:
+                ist[1] += 1
+            for ti in range(rng[0], rng[1]):
+                an[ti] += delta[ti]
+                delta[ti] = 0.0
+            rng[0] = n
+            rng[1] = 0
+
+        # ---- pantographs and catenary: Newmark updates
+        for q in range(npn):
+            h = 0.0
+            for i in range(n_p):
+                h += SpH[q, i] * lam[i]
+            ap[q] = a0p[q] - one_af * h
+        for cc in range(nX):
+            t = 0.0
+            for k in range(nX):
+                t += Tm[cc, k] * Xp[k]
+            t2 = 0.0
+            for q in range(npn):
+                t2 += Ta[cc, q] * ap[q]
+            Xn[cc] = t + t2
+        for cc in range(nX):
+            Xp[cc] = Xn[cc]
+        for i in range(n):
+            ai = a[i]
+            ani = an[i]
+            vi = v[i]
+            u[i] = ((u[i] + dt * vi) + cu * ai) + bdt2 * ani
+            v[i] = (vi + vc * ai) + gdt * ani
+            a[i] = ani
+
+        any_slack_now = False
+        n_slack = 0
+        for j in range(nd):
+            if slack_now[j]:
+                any_slack_now = True
+                n_slack += 1
+        if any_slack_now or any_slack_prev:
+            for j in range(nd):
+                if slack_now[j] and not slack_prev[j]:
+                    slack_events[j] += 1
+                comp = k_d[j] * (u[ic[j]] - u[im[j]]) - N_static[j]
+                if comp > max_comp[j]:
+                    max_comp[j] = comp
+        for j in range(nd):
+            slack_prev[j] = slack_now[j]
+            mu_prev[j] = mu_now[j]
+        any_slack_prev = any_slack_now
+        for i in range(n_p):
+            lam_prev[i] = lam[i]
+            g_on[i] = on[i]
+            g_el[i] = el[i]
+            for k in range(6):
+                g_N6[i, k] = N6c[i, k]
+
+        k1s = step + 1
+        for i in range(n_p):
+            rec_pos[k1s, i] = pos[i]
+            rec_force[k1s, i] = lam[i]
+            for k in range(pan_size[i]):
+                rec_pan[k1s, i, k] = Xp[pan_start[i] + k]
+        for k in range(sup.size):
+            rec_sup[k1s, k] = u[sup[k]]
+        if any_slack_now:
+            rec_slack[k1s] = n_slack
+    ist[0] = 1 if any_slack_prev else 0
+    _set_mxcsr(mxcsr)
