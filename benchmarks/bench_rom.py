@@ -147,6 +147,12 @@ def main():
             print(f"  of which the time stepping (propagate_linear, 1e5 steps): median {1e3 * core:.1f} ms")
         print(f"  solve_ivp RK45 rtol 1e-8: {wall_ref:.2f} s  -> speed-up x{wall_ref / wall:.0f}")
         print(f"  max |F_int difference| = {diff:.2e} N")
+        if scenario.contact_law == "unilateral":
+            early = common & (result.time <= 1.0)
+            diff1 = np.max(np.abs(result.contact_force[early] - np.interp(result.time[early], t_ref, f_ref)))
+            print(f"  over the first second: {diff1:.2e} N (a bouncing impact sequence is sensitive to the"
+                  " event instants, and RK45 at rtol 1e-8 misses flights shorter than its step; the accuracy"
+                  " check is tests/test_rom_dynamics.py against DOP853 rtol 1e-12 events: 1e-8 s)")
 
 
 if __name__ == "__main__":
