@@ -132,6 +132,29 @@ class DefectCase:
     defect_position: float | None = None
 
 
+def plain(value):
+    """JSON-ready copy: numpy scalars and arrays to Python numbers and lists, NaN / inf to None.
+
+    Parameters
+    ----------
+    value : object
+        Nested dicts / lists / tuples of numbers, strings, numpy values.
+    """
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [plain(v) for v in value.tolist()]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
 def _span_droppers(model, span: int) -> np.ndarray:
     return np.flatnonzero(model.layout.span_of_dropper == span - 1)
 
@@ -227,7 +250,7 @@ def build_defect_cases(preset: str = "en50318-2002", defects: DefectParameters |
     model_b = intact.with_defects(dropper_stiffness=k_b)
     prof_b = static_stiffness_profile(model_b, pos, force, span=span)
     target = prof_b.span_average
-    nb = broken - idx[0] + 1
+    nb = int(broken - idx[0] + 1)
     cases.append(DefectCase(
         "broken_dropper", CASES[1][1], model_b, prof_b,
         f"dropper {nb} of span {span} (x = {lay.dropper_x[broken]:g} m) removed",
@@ -246,7 +269,7 @@ def build_defect_cases(preset: str = "en50318-2002", defects: DefectParameters |
         return intact.with_defects(**changes)
 
     r_c, model_c, prof_c = _solve_severity(loose, target, pos, force, span, "loose_clamp_dropper")
-    nc = clamp - idx[0] + 1
+    nc = int(clamp - idx[0] + 1)
     series = k_d[clamp] * r_c / (1.0 - r_c) if r_c < 1 else math.inf
     cases.append(DefectCase(
         "loose_clamp", CASES[2][1], model_c, prof_c,
@@ -404,7 +427,7 @@ class DefectStudy:
 
     def to_dict(self) -> dict:
         """JSON-ready: settings, the per-case rows, the ROM's view and the average-loss match."""
-        return {
+        return plain({
             "preset": self.preset,
             "speed_kmh": self.speed * 3.6,
             "defect_span": self.span,
@@ -414,7 +437,7 @@ class DefectStudy:
             "bands_Hz": [list(b) for b in BANDS_HZ],
             "cases": self.rows,
             "rom": self.rom,
-        }
+        })
 
     def to_xarray(self):
         """Dataset: PSD per case, filtered contact force per case over the position, k_eq profiles."""

@@ -409,7 +409,9 @@ class FEWindStudy:
 
     def to_dict(self) -> dict:
         """JSON-ready summary (SI, unit-suffixed keys)."""
-        return {
+        from pantodyn.studies.defects import plain
+
+        return plain({
             "preset": self.preset,
             "speed_kmh": self.speed * 3.6,
             "seeds": list(self.seeds),
@@ -421,7 +423,7 @@ class FEWindStudy:
             "rom": self.rom,
             "rom_long": self.rom_long,
             "changes": self.changes(),
-        }
+        })
 
     def to_xarray(self):
         """Contact forces (FE filtered, ROM) and the generalised wind force per case over time."""

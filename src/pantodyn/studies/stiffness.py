@@ -57,10 +57,6 @@ UNIFORM_MAPPINGS = ("proportional", "tension", "suspension")
 #: reached in a few secant steps because k_eq is smooth and monotone in the loss.
 MATCH_TOLERANCE = 1e-6
 
-#: Relative size of a deflection change below which two solves are called identical [-]
-#: (linear path vs active set: both are direct sparse solves, rounding ~1e-12).
-_SAME_SOLVE = 1e-9
-
 
 # --------------------------------------------------------------------------------------------
 # positions
@@ -654,7 +650,7 @@ def uniform_degradation_table(parameters, losses=(10.0, 20.0, 30.0), *, mappings
             uniformly_degraded_parameters(parameters, 0.0, m_)  # raises with the hint
     omega_rom0 = math.sqrt(rom_stiffness / rom_mass)
 
-    def row(mapping, loss, model, prof, f1, ref):
+    def row(mapping, loss, prof, f1, ref):
         s = 1.0 - loss / 100.0
         return {
             "mapping": mapping,
@@ -677,12 +673,12 @@ def uniform_degradation_table(parameters, losses=(10.0, 20.0, 30.0), *, mappings
     pos = span_positions(intact, span)
     prof0 = static_stiffness_profile(intact, pos, force, span=span)
     f10 = float(natural_modes(intact, 1).frequencies[0])
-    rows = [row("intact", 0.0, intact, prof0, f10, None)]
+    rows = [row("intact", 0.0, prof0, f10, None)]
     for mapping in mappings:
         for loss in losses:
             p = uniformly_degraded_parameters(parameters, loss, mapping)
             m = build_catenary(p, element_length)
             prof = static_stiffness_profile(m, pos, force, span=span)
             f1 = float(natural_modes(m, 1).frequencies[0])
-            rows.append(row(mapping, float(loss), m, prof, f1, (prof0, f10)))
+            rows.append(row(mapping, float(loss), prof, f1, (prof0, f10)))
     return rows
