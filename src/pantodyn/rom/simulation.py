@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from collections.abc import Callable
@@ -9,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from pantodyn.errors import ParameterError
 from pantodyn.indicators import ContactForceIndicators, contact_force_indicators
@@ -258,8 +259,14 @@ def simulate(
     """
     # Every matrix here is 4x4 or 8x8: BLAS threads only add synchronisation stalls
     # (measured: milliseconds per small expm on a loaded 2-core machine).
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_controller().limit(limits=1, user_api="blas"):
         return _simulate(params, scenario, wind_force=wind_force, height_profile=height_profile)
+
+
+@functools.cache
+def _blas_controller():
+    """One threadpoolctl controller per process (building one scans the loaded libraries)."""
+    return ThreadpoolController()
 
 
 def _simulate(
