@@ -75,14 +75,14 @@ def fe_wind(preset, speed, n_spans, mean_wind_speed, turbulence_intensity, lift_
         chr_ = changes["rom_long"].get(f["case"])
         rows.append([
             f["case"], f"{fi['mean_contact_force_N']:.2f}", f"{fi['contact_force_sd_N']:.2f}{spread}",
-            f"{fi['actual_max_N']:.1f} / {fi['actual_min_N']:.1f}", f"{fi['p_contact_loss_gaussian']:.2g}",
-            f"{1e3 * f['static_uplift_midspan_m']:.2f}", "-" if ch is None else f"{100 * (ch['sd_ratio'] - 1):+.2f}",
+            f"{fi['actual_max_N']:.1f}", f"{fi['actual_min_N']:.1f}", f"{1e3 * f['static_uplift_midspan_m']:.2f}",
+            "-" if ch is None else f"{100 * (ch['sd_ratio'] - 1):+.2f}",
             f"{rl['indicators']['contact_force_sd_N']:.3f}", "-" if chr_ is None else f"{100 * (chr_['sd_ratio'] - 1):+.2f}",
         ])
     print_table(
-        f"FE {preset} {speed:g} km/h (analysis window {study.window[0]:.2f}-{study.window[1]:.2f} s) vs ROM "
-        f"({study.settings['rom_preset']}, {study.rom_long[0]['runs'][0]['duration_s']:.0f} s), same wind",
-        ["case", "FE F_m [N]", "FE sigma [N]", "FE max / min [N]", "FE P Gauss", "FE static uplift [mm]",
-         "FE d sigma [%]", "ROM sigma [N]", "ROM d sigma [%]"], rows)
+        f"FE {preset} {speed:g} km/h (analysis window {study.window[0]:.2f}-{study.window[1]:.2f} s; forces [N], "
+        f"uplift [mm], changes [%]) vs ROM ({study.settings['rom_preset']}, "
+        f"{study.rom_long[0]['runs'][0]['duration_s']:.0f} s), same wind",
+        ["case", "F_m", "sigma", "max", "min", "uplift", "d sigma", "ROM sigma", "ROM d sigma"], rows)
     if out_dir is not None:
         click.echo(f"written: {out_dir / (stem + '.nc')}, {out_dir / (stem + '.png')}, {out_dir / (stem + '.json')}")
