@@ -34,6 +34,7 @@ COMMANDS = {
     "wind-study": "pantodyn.cli.wind_study:wind_study",
     "defects": "pantodyn.cli.defects:defects",
     "fe-wind": "pantodyn.cli.fe_wind:fe_wind",
+    "reduce": "pantodyn.cli.reduce:reduce",
 }
 
 

@@ -1,0 +1,100 @@
+"""``pantodyn reduce``: modal reduction of the FE model and its error (paper Eqs. 2-3, 9; Section 2.2)."""
+
+from __future__ import annotations
+
+import click
+
+from pantodyn.cli._common import echo_json, kmh_to_ms, output_dir, print_table
+
+
+def _modes(value):
+    if value is None or value == "all":
+        return value
+    try:
+        return int(value)
+    except ValueError:
+        from pantodyn.errors import ParameterError
+
+        raise ParameterError(f"--modes = {value!r}: not a whole number or 'all'; allowed range [1, n_dof) [-]") from None
+
+
+def _rows(err) -> list[list[str]]:
+    out = []
+    for r in err.rows:
+        if r.unit == "m":
+            ref, rom = f"{1e3 * r.reference:.2f} mm", f"{1e3 * r.rom:.2f} mm"
+        elif r.unit == "-":
+            ref, rom = f"{r.reference:.5f}", f"{r.rom:.5f}"
+        else:
+            ref, rom = f"{r.reference:.3f} {r.unit}", f"{r.rom:.3f} {r.unit}"
+        e = "undefined" if r.error_percent == float("inf") else f"{r.error_percent:.2f}"
+        out.append([r.label, ref, rom, e, f"{r.threshold_percent:g}", "yes" if r.applicable else "NO"])
+    return out
+
+
+@click.command()
+@click.option("--preset", default="en50318-2002", show_default=True, help="FE preset (en50318-2002, benchmark-2015).")
+@click.option("--speed", type=float, required=True, help="Train speed [km/h].")
+@click.option("--modes", "modes", default=None, help="Also run the N-mode model with N modes (a number or 'all').")
+@click.option("--variant", type=click.Choice(["modal", "static"]), default="modal", show_default=True,
+              help="Two-coordinate variant for the JSON rows: k_c from the dominant mode or from the static k_eq (Eq. 10).")
+@click.option("--threshold", "thresholds", multiple=True, metavar="NAME=PCT",
+              help="Error threshold [%] of an indicator, e.g. contact_force_sd=25 (repeatable).")
+@click.option("--droppers", type=click.Choice(["tension_only", "taut"]), default="tension_only", show_default=True,
+              help="Dropper law of the N-mode model.")
+@click.option("--static-correction", is_flag=True, help="N-mode model: quasi-static correction of the truncated modes.")
+@click.option("--convergence", is_flag=True, help="Scan N for the smallest N with SD error < 5 % (slow: all modes).")
+@click.option("--spans", "n_spans", type=int, help="Number of spans (default: the preset's).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the tables.")
+@click.option("--out", "out", type=click.Path(file_okay=False),
+              help="Write reduce.json, reduce.nc, reduce.png and the extracted ROM configs (rom_modal.toml, rom_static.toml).")
+def reduce(preset, speed, modes, variant, thresholds, droppers, static_correction, convergence, n_spans, as_json, out):
+    """Reduce the FE model to the two-coordinate (and N-mode) model and print the Eq. (9) error table."""
+    from pantodyn.reduction import ApplicabilityThresholds, run_reduction
+
+    out_dir = output_dir(out)
+    kmh_to_ms(speed)
+    limits = ApplicabilityThresholds.from_strings(thresholds)
+    progress = None if as_json else (lambda message: click.echo(f"  ... {message}", err=True))
+    study = run_reduction(preset, speed, modes=_modes(modes), primary=variant, thresholds=limits, droppers=droppers,
+                          static_correction=static_correction, convergence=convergence, n_spans=n_spans,
+                          progress=progress)
+    data = study.to_dict()
+    written = []
+    if out_dir is not None:
+        from pantodyn.io import write_figure, write_json, write_netcdf
+
+        written.append(write_json(data, out_dir / "reduce.json"))
+        written.append(write_netcdf(study.to_xarray(), out_dir / "reduce.nc"))
+        written.append(write_figure(study.plot(), out_dir / "reduce.png"))
+        for v, rm in study.reduced_models.items():
+            written.append(rm.write_config(out_dir / f"rom_{v}.toml"))
+    if as_json:
+        echo_json(data)
+        return
+    fe = study.fe
+    click.echo(f"Modal reduction, {preset}, {speed:g} km/h. FE reference: {fe.n_dof} DOFs, {fe.wall_time:.2f} s; "
+               f"modal analysis {study.modal_analysis_time:.2f} s ({study.n_basis_modes} modes).")
+    rm = study.reduced_models[variant]
+    ranking = ", ".join(f"{r['mode']} ({r['frequency_hz']:.3f} Hz, {100 * r['dynamic_share']:.0f} %)"
+                        for r in rm.participation.ranking(4))
+    click.echo(f"Modes the pantograph excites most (share of the contact-wire motion): {ranking}")
+    columns = ["indicator", "FE", "reduced", "error %", "threshold %", "ok"]
+    for v, err in study.rom_errors.items():
+        p = study.reduced_models[v].parameters
+        click.echo("")
+        print_table(f"Two-coordinate model ({v}): m_c {p.m_c:.1f} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
+                    f"m_p {p.m_p:.2f} kg, k_p {p.k_p:.1f} N/m; speed-up over FE {study.rom_speedup(v):.1f}x",
+                    columns, _rows(err))
+        click.echo(err.verdict())
+    if study.nmode is not None:
+        click.echo("")
+        print_table(f"N-mode model, N = {study.nmode.n_modes} (up to {study.nmode.highest_frequency_hz:.2f} Hz, "
+                    f"droppers {droppers}); speed-up over FE {study.nmode_speedup:.2f}x (modal analysis excluded)",
+                    columns, _rows(study.nmode_error))
+        click.echo(study.nmode_error.verdict())
+    if study.convergence is not None:
+        click.echo("")
+        click.echo(study.convergence.summary())
+    if written:
+        click.echo("written: " + ", ".join(str(p) for p in written))

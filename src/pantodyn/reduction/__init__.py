@@ -1,0 +1,55 @@
+"""Modal reduction of the finite-element catenary and the reduction error (paper Eqs. 2-3, 9; Table 1).
+
+The paper's two-coordinate model (Eqs. 4-6) is obtained here *from* the finite-element model
+(:mod:`pantodyn.catenary`, Eq. 1) by modal reduction, and the error of the reduction is
+measured against the FE run of the same scenario (Eq. 9), so the range in which the reduced
+model may be used is delimited rather than implied (Section 2.2).
+
+Modules by concern:
+
+- :mod:`.modal` - modal basis (shift-invert Lanczos or dense), Rayleigh modal damping, mode
+  shapes along the contact wire, the modes a passing pantograph excites
+  (:func:`modal_participation`);
+- :mod:`.extraction` - m_c, k_c, c_c from the dominant mode or k_c from the static point
+  stiffness (Eq. 10), the pantograph chain reduced to the head, the FE scenario mapped onto
+  :class:`~pantodyn.rom.ROMParameters` / :class:`~pantodyn.rom.Scenario` (:func:`extract_reduced_model`);
+- :mod:`.nmode` - the N-mode model: modal superposition with a moving contact point, the FE
+  pantograph and penalty contact, tension-only droppers (:func:`simulate_modes`);
+- :mod:`.error` - Eq. (9) tables and applicability thresholds (:class:`ReductionError`);
+- :mod:`.study` - the orchestrator of ``pantodyn reduce`` (:func:`run_reduction`).
+
+Quick start::
+
+    from pantodyn.reduction import run_reduction
+    study = run_reduction("en50318-2002", 250.0, modes=320)
+    print(study.summary())
+    study.reduced_models["modal"].write_config("rom_en50318.toml")   # pantodyn rom --config ...
+"""
+
+from pantodyn.reduction.error import ApplicabilityThresholds, ErrorRow, ReductionError, reduction_error, relative_error_percent
+from pantodyn.reduction.extraction import (
+    PantographReduction,
+    ReducedModel,
+    extract_reduced_model,
+    reduce_pantograph,
+    stiffness_variation,
+)
+from pantodyn.reduction.modal import ModalBasis, ModalParticipation, modal_basis, modal_participation, rayleigh_damping_ratios
+from pantodyn.reduction.nmode import (
+    NModeResult,
+    contact_wire_flexibility,
+    interpolate_contact_wire,
+    moving_force_response,
+    residual_flexibility,
+    simulate_modes,
+)
+from pantodyn.reduction.study import ModeConvergence, ReductionStudy, fe_contact_point_uplift, run_reduction
+
+__all__ = [
+    "ApplicabilityThresholds", "ErrorRow", "ModalBasis", "ModalParticipation", "ModeConvergence", "NModeResult",
+    "PantographReduction", "ReducedModel", "ReductionError", "ReductionStudy", "contact_wire_flexibility",
+    "extract_reduced_model", "fe_contact_point_uplift", "interpolate_contact_wire", "modal_basis",
+    "modal_participation", "moving_force_response", "rayleigh_damping_ratios", "reduce_pantograph",
+    "reduction_error", "relative_error_percent", "residual_flexibility", "run_reduction", "simulate_modes",
+    "stiffness_variation",
+]
