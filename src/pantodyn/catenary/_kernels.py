@@ -64,6 +64,14 @@ def _jit(fn):
     return _numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")(fn)
 
 
+def _jit_inner(fn):
+    """Helpers called only from compiled code: no Python / C-function wrappers (faster compile)."""
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", no_cpython_wrapper=True,
+                       no_cfunc_wrapper=True)(fn)
+
+
 def _mxcsr_intrinsics():
     """(get, set) of the x86 MXCSR register as numba intrinsics; no-ops elsewhere."""
     if _numba is None or platform.machine().lower() not in ("x86_64", "amd64"):
@@ -191,7 +199,7 @@ def band_solve(G, R, rd, b, x):
         x1 = s
 
 
-@_jit
+@_jit_inner
 def _solve_trial(G, R, rd, b, a, v, y_a, y_v, an):
     """an = S^-1 b + y_a a + y_v v (b is overwritten); the update rides on the backward sweep."""
     n = b.size
@@ -218,7 +226,7 @@ def _solve_trial(G, R, rd, b, a, v, y_a, y_v, an):
 
 
 # ----------------------------------------------------------------------- small pieces
-@_jit
+@_jit_inner
 def _geometry(pos, element, x, l, mask, us, N6):
     """(on line, element, static wire height) at ``pos``; fills N6 (masked Hermite functions)."""
     n_el = l.size
@@ -246,7 +254,7 @@ def _geometry(pos, element, x, l, mask, us, N6):
     return True, e, ws
 
 
-@_jit
+@_jit_inner
 def _quad4(N6a, B, N6b):
     """N4a . B . N4b with N4 = N6[[0, 1, 4, 5]]."""
     out = 0.0
@@ -260,7 +268,7 @@ def _quad4(N6a, B, N6b):
     return out
 
 
-@_jit
+@_jit_inner
 def _entry(row, col, Z2, W, L):
     """S^-1[row, col] from the truncated columns (col a contact-wire w or theta DOF)."""
     s = col // 4
@@ -271,7 +279,7 @@ def _entry(row, col, Z2, W, L):
     return Z2[s, kind, off]
 
 
-@_jit
+@_jit_inner
 def _contact_contact(ei, N6i, ej, N6j, blocks, Z2, W, L):
     if ei == ej:
         return _quad4(N6i, blocks[ei], N6j)
@@ -286,7 +294,7 @@ def _contact_contact(ei, N6i, ej, N6j, blocks, Z2, W, L):
     return _quad4(N6i, B, N6j)
 
 
-@_jit
+@_jit_inner
 def _contact_dropper(e, N6, j, Dz, dstart, L):
     off = 4 * e - dstart[j]
     if off < 0 or off + 6 > L:
@@ -297,7 +305,7 @@ def _contact_dropper(e, N6, j, Dz, dstart, L):
     return s
 
 
-@_jit
+@_jit_inner
 def _dropper_dropper(j, k, Dz, dstart, wdd, ic, im, L):
     if j == k:
         return wdd[j]
@@ -308,7 +316,7 @@ def _dropper_dropper(j, k, Dz, dstart, wdd, ic, im, L):
     return Dz[k, oc] - Dz[k, om]
 
 
-@_jit
+@_jit_inner
 def _add_contact(target, e, N6, weight, E, W, L, rng):
     """target += weight S^-1 (N on element e), truncated; widens the touched range rng = [lo, hi)."""
     n = target.size
@@ -327,7 +335,7 @@ def _add_contact(target, e, N6, weight, E, W, L, rng):
     rng[1] = max(rng[1], b)
 
 
-@_jit
+@_jit_inner
 def _add_dropper(target, j, weight, Dz, dstart, L, rng):
     n = target.size
     lo = dstart[j]
@@ -339,7 +347,7 @@ def _add_dropper(target, j, weight, Dz, dstart, L, rng):
     rng[1] = max(rng[1], b)
 
 
-@_jit
+@_jit_inner
 def _dense_solve(A, b):
     """Solve A x = b (small, dense) by LU with partial pivoting (as LAPACK dgesv); A, b overwritten."""
     m = b.size
@@ -374,7 +382,7 @@ def _dense_solve(A, b):
     return x
 
 
-@_jit
+@_jit_inner
 def _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_guess, c_y, one_af, bdt2, k_s, k_d, ystar_d,
                 heads, Sp, blocks, Z2, E, Dz, dstart, wdd, ic, im, W, L,
                 delta, rng, deltap, lam, mu, act_c, act_d, new_c, new_d):
@@ -493,6 +501,202 @@ def _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_guess, c_y, one_af, bdt2,
 
 
 # ----------------------------------------------------------------------- the step loop
+# (split into helpers of moderate size: numba's compile time grows faster than linearly with
+# the length of a function)
+@_jit_inner
+def _linear_trial(step, k0, D, G, R, rd, f_const, has_fconst, loads, has_load, u, v, a, zp, r, an,
+                  af, z_v, z_a, y_a, y_v, lam_prev, g_on, g_el, g_N6, any_slack_prev, slack_prev, mu_prev,
+                  ic, im):
+    """an = a0 = S^-1 (f - K z) - y1 / mu (dynamics.py: the linear trial of the step)."""
+    n = u.size
+    for i in range(n):
+        zp[KD + i] = (u[i] + z_v * v[i]) + z_a * a[i]
+    band_matvec(D, zp, r)
+    if has_fconst:
+        for i in range(n):
+            r[i] += f_const[i]
+    if has_load:
+        for st in range(loads.shape[1]):
+            r[4 * st] += loads[step - k0, st]
+    for i in range(lam_prev.size):
+        if g_on[i] and lam_prev[i] != 0.0:
+            d = 4 * g_el[i]
+            cl = af * lam_prev[i]
+            for k in range(6):
+                r[d + k] += cl * g_N6[i, k]
+    if any_slack_prev:
+        for j in range(ic.size):
+            if slack_prev[j]:
+                r[ic[j]] += af * mu_prev[j]
+                r[im[j]] -= af * mu_prev[j]
+    _solve_trial(G, R, rd, r, a, v, y_a, y_v, an)
+
+
+@_jit_inner
+def _pantograph_trial(Gp, g0p, SpH, Hm, heads, Xp, lam_prev, af, bdt2, a0p, qh0):
+    """Pantographs' linear trial a0p = g0p + Gp Xp - af SpH lam_prev and head trial qh0."""
+    nX = Xp.size
+    n_p = lam_prev.size
+    for q in range(g0p.size):
+        t = 0.0
+        for c in range(nX):
+            t += Gp[q, c] * Xp[c]
+        h = 0.0
+        for i in range(n_p):
+            h += SpH[q, i] * lam_prev[i]
+        a0p[q] = (g0p[q] + t) - af * h
+    for i in range(n_p):
+        t = 0.0
+        for c in range(nX):
+            t += Hm[i, c] * Xp[c]
+        qh0[i] = t + bdt2 * a0p[heads[i]]
+
+
+@_jit_inner
+def _contact_trial(tt, x0, speed, elements, x, l, mask, us, u, v, a, an, dt, cu, bdt2, qh0, ystar_base,
+                   pos, on, el, N6c, y0_c, ystar_c):
+    """Contact points, their elements and shape functions, trial functionals y0 and thresholds y*."""
+    for i in range(x0.size):
+        pos[i] = x0[i] + speed * tt
+        ok, e, ws = _geometry(pos[i], elements[i], x, l, mask, us, N6c[i])
+        on[i] = ok
+        yw = 0.0
+        if ok:
+            elements[i] = e
+            el[i] = e
+            d = 4 * e
+            s1 = 0.0
+            s2 = 0.0
+            s3 = 0.0
+            s4 = 0.0
+            for k in range(6):
+                s1 += N6c[i, k] * u[d + k]
+                s2 += N6c[i, k] * v[d + k]
+                s3 += N6c[i, k] * a[d + k]
+                s4 += N6c[i, k] * an[d + k]
+            yw = s1 + dt * s2 + cu * s3 + bdt2 * s4
+        else:
+            ws = 0.0
+        y0_c[i] = yw - qh0[i]
+        ystar_c[i] = ystar_base[i] - ws
+
+
+@_jit_inner
+def _dropper_trial(u, v, a, an, ic, im, dt, cu, bdt2, yd0):
+    """yd0 = q_c - q_m of every dropper with the end-of-step displacement of acceleration an."""
+    for j in range(ic.size):
+        uc = ((u[ic[j]] + dt * v[ic[j]]) + cu * a[ic[j]]) + bdt2 * an[ic[j]]
+        um = ((u[im[j]] + dt * v[im[j]]) + cu * a[im[j]]) + bdt2 * an[im[j]]
+        yd0[j] = uc - um
+
+
+@_jit_inner
+def _fast_contact(on, el, N6c, y0_c, ystar_c, w_head, blocks, E, W, L, k_s, c_y, one_af, lam, an, save,
+                  save_lo, save_hi, crng, u, v, a, ic, im, dt, cu, bdt2, ystar_d, yd0):
+    """Contacts alone (no slack dropper before the step): closed-form forces, then the dropper check.
+
+    Returns False (and restores an) when a dropper goes slack: the step then needs the active set.
+    """
+    n = an.size
+    n_p = lam.size
+    for i in range(n_p):
+        lam[i] = 0.0
+        save_lo[i] = 0
+        save_hi[i] = 0
+        pen = ystar_c[i] - y0_c[i]
+        if pen <= 0.0:
+            continue
+        w_ii = w_head[i]
+        if on[i]:
+            w_ii += _quad4(N6c[i], blocks[el[i]], N6c[i])
+        lam[i] = k_s * pen / (1.0 + k_s * c_y * w_ii)
+        if on[i]:
+            lo = 4 * (el[i] - W)
+            aa = max(lo, 0)
+            bb = min(lo + L + 4, n)
+            for t in range(aa, bb):
+                save[i, t - aa] = an[t]
+            save_lo[i] = aa
+            save_hi[i] = bb
+            _add_contact(an, el[i], N6c[i], one_af * lam[i], E, W, L, crng)
+    _dropper_trial(u, v, a, an, ic, im, dt, cu, bdt2, yd0)
+    for j in range(ic.size):    # k_d > 0: slack iff y > y*
+        if yd0[j] > ystar_d[j]:
+            for i in range(n_p - 1, -1, -1):   # undo the contact corrections
+                for t in range(save_lo[i], save_hi[i]):
+                    an[t] = save[i, t - save_lo[i]]
+            return False
+    return True
+
+
+@_jit_inner
+def _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt):
+    """End of step: pantograph state Xp = Tm Xp + Ta ap, catenary Newmark updates (u, v, a <- an)."""
+    npn = a0p.size
+    nX = Xp.size
+    for q in range(npn):
+        h = 0.0
+        for i in range(lam.size):
+            h += SpH[q, i] * lam[i]
+        ap[q] = a0p[q] - one_af * h
+    for c in range(nX):
+        t = 0.0
+        for k in range(nX):
+            t += Tm[c, k] * Xp[k]
+        t2 = 0.0
+        for q in range(npn):
+            t2 += Ta[c, q] * ap[q]
+        Xn[c] = t + t2
+    for c in range(nX):
+        Xp[c] = Xn[c]
+    for i in range(u.size):
+        ai = a[i]
+        ani = an[i]
+        vi = v[i]
+        u[i] = ((u[i] + dt * vi) + cu * ai) + bdt2 * ani
+        v[i] = (vi + vc * ai) + gdt * ani
+        a[i] = ani
+
+
+@_jit_inner
+def _bookkeeping(k1s, any_slack_prev, slack_now, mu_now, slack_prev, mu_prev, slack_events, max_comp, k_d,
+                 N_static, u, ic, im, lam, on, el, N6c, pos, lam_prev, g_on, g_el, g_N6, Xp, pan_start,
+                 pan_size, sup, rec_pos, rec_force, rec_pan, rec_sup, rec_slack):
+    """Slack events, largest compression, state of the previous step, records; returns any slack now."""
+    nd = ic.size
+    any_slack_now = False
+    n_slack = 0
+    for j in range(nd):
+        if slack_now[j]:
+            any_slack_now = True
+            n_slack += 1
+    if any_slack_now or any_slack_prev:
+        for j in range(nd):
+            if slack_now[j] and not slack_prev[j]:
+                slack_events[j] += 1
+            comp = k_d[j] * (u[ic[j]] - u[im[j]]) - N_static[j]
+            if comp > max_comp[j]:
+                max_comp[j] = comp
+    for j in range(nd):
+        slack_prev[j] = slack_now[j]
+        mu_prev[j] = mu_now[j]
+    for i in range(lam.size):
+        lam_prev[i] = lam[i]
+        g_on[i] = on[i]
+        g_el[i] = el[i]
+        for k in range(6):
+            g_N6[i, k] = N6c[i, k]
+        rec_pos[k1s, i] = pos[i]
+        rec_force[k1s, i] = lam[i]
+        for k in range(pan_size[i]):
+            rec_pan[k1s, i, k] = Xp[pan_start[i] + k]
+    for k in range(sup.size):
+        rec_sup[k1s, k] = u[sup[k]]
+    if any_slack_now:
+        rec_slack[k1s] = n_slack
+    return any_slack_now
+
+
 @_jit
 def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
               G, R, rd, D, x, l, mask, us, x0, ystar_base,
@@ -503,11 +707,10 @@ def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
               zp, r, an, delta, rng, save, flush):
     """Integrate steps k0 .. k1 - 1 in place (state, records); see the module docstring.
 
-    ``flush``: run with subnormals flushed to zero (module docstring); MXCSR is restored on exit.
-
     cf = (dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed);
     ist = (any slack at the previous step, unconverged steps, active-set steps);
-    loads[step - k0] = external nodal forces on the contact-wire nodes (when has_load).
+    loads[step - k0] = external nodal forces on the contact-wire nodes (when has_load);
+    ``flush``: run with subnormals flushed to zero (module docstring); MXCSR is restored on exit.
     """
     dt, af, one_af, c_y, bdt2 = cf[0], cf[1], cf[2], cf[3], cf[4]
     cu, vc, gdt, z_v, z_a = cf[5], cf[6], cf[7], cf[8], cf[9]
@@ -516,98 +719,38 @@ def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
     n_p = x0.size
     nd = ic.size
     npn = g0p.size
-    n_st = x.size
-    nX = Xp.size
-    a0p = np.empty(npn)
-    ap = np.empty(npn)
-    Xn = np.empty(nX)
-    qh0 = np.empty(n_p)
-    y0_c = np.empty(n_p)
-    ystar_c = np.empty(n_p)
-    pos = np.empty(n_p)
+    a0p = np.zeros(npn)
+    ap = np.zeros(npn)
+    Xn = np.zeros(Xp.size)
+    qh0 = np.zeros(n_p)
+    y0_c = np.zeros(n_p)
+    ystar_c = np.zeros(n_p)
+    pos = np.zeros(n_p)
     lam = np.zeros(n_p)
-    on = np.zeros(n_p, np.bool_)
-    el = np.zeros(n_p, np.int64)
     N6c = np.zeros((n_p, 6))
-    yd0 = np.empty(nd)
-    slack_now = np.zeros(nd, np.bool_)
+    on = g_on.copy()
+    el = g_el.copy()
+    yd0 = np.zeros(nd)
     mu_now = np.zeros(nd)
-    act_c = np.zeros(n_p, np.bool_)
-    new_c = np.zeros(n_p, np.bool_)
-    new_d = np.zeros(nd, np.bool_)
     deltap = np.zeros(npn)
-    save_lo = np.zeros(n_p, np.int64)
-    save_hi = np.zeros(n_p, np.int64)
-    crng = np.zeros(2, np.int64)
+    slack_now = slack_prev.copy()
+    act_c = on.copy()
+    new_c = on.copy()
+    new_d = slack_prev.copy()
+    save_lo = el.copy()
+    save_hi = el.copy()
+    crng = rng.copy()
     any_slack_prev = ist[0] != 0
     mxcsr = _get_mxcsr()
     if flush:
         _set_mxcsr(mxcsr | FTZ_DAZ)
-
     for step in range(k0, k1):
-        # ---- linear trial a0 = S^-1 (f - K z) - y1 / mu
-        for i in range(n):
-            zp[KD + i] = (u[i] + z_v * v[i]) + z_a * a[i]
-        band_matvec(D, zp, r)
-        if has_fconst:
-            for i in range(n):
-                r[i] += f_const[i]
-        if has_load:
-            for st in range(n_st):
-                r[4 * st] += loads[step - k0, st]
-        for i in range(n_p):
-            if g_on[i] and lam_prev[i] != 0.0:
-                d = 4 * g_el[i]
-                cl = af * lam_prev[i]
-                for k in range(6):
-                    r[d + k] += cl * g_N6[i, k]
-        if any_slack_prev:
-            for j in range(nd):
-                if slack_prev[j]:
-                    r[ic[j]] += af * mu_prev[j]
-                    r[im[j]] -= af * mu_prev[j]
-        _solve_trial(G, R, rd, r, a, v, y_a, y_v, an)
-        for q in range(npn):
-            s = g0p[q]
-            t = 0.0
-            for cc in range(nX):
-                t += Gp[q, cc] * Xp[cc]
-            h = 0.0
-            for i in range(n_p):
-                h += SpH[q, i] * lam_prev[i]
-            a0p[q] = (s + t) - af * h
-        for i in range(n_p):
-            t = 0.0
-            for cc in range(nX):
-                t += Hm[i, cc] * Xp[cc]
-            qh0[i] = t + bdt2 * a0p[heads[i]]
-
-        # ---- contact geometry and trial functionals
-        tt = (step + 1) * dt
-        for i in range(n_p):
-            pos[i] = x0[i] + speed * tt
-            ok, e, ws = _geometry(pos[i], elements[i], x, l, mask, us, N6c[i])
-            on[i] = ok
-            yw = 0.0
-            if ok:
-                elements[i] = e
-                el[i] = e
-                d = 4 * e
-                s1 = 0.0
-                s2 = 0.0
-                s3 = 0.0
-                s4 = 0.0
-                for k in range(6):
-                    s1 += N6c[i, k] * u[d + k]
-                    s2 += N6c[i, k] * v[d + k]
-                    s3 += N6c[i, k] * a[d + k]
-                    s4 += N6c[i, k] * an[d + k]
-                yw = s1 + dt * s2 + cu * s3 + bdt2 * s4
-            else:
-                ws = 0.0
-            y0_c[i] = yw - qh0[i]
-            ystar_c[i] = ystar_base[i] - ws
-
+        _linear_trial(step, k0, D, G, R, rd, f_const, has_fconst, loads, has_load, u, v, a, zp, r, an,
+                      af, z_v, z_a, y_a, y_v, lam_prev, g_on, g_el, g_N6, any_slack_prev, slack_prev, mu_prev,
+                      ic, im)
+        _pantograph_trial(Gp, g0p, SpH, Hm, heads, Xp, lam_prev, af, bdt2, a0p, qh0)
+        _contact_trial((step + 1) * dt, x0, speed, elements, x, l, mask, us, u, v, a, an, dt, cu, bdt2, qh0,
+                       ystar_base, pos, on, el, N6c, y0_c, ystar_c)
         fast = not any_slack_prev
         if fast and n_p > 1:
             for i in range(n_p):
@@ -615,116 +758,29 @@ def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
                     if on[i] and on[j] and abs(el[i] - el[j]) <= W + 2:
                         fast = False
         if fast:
-            for i in range(n_p):
-                lam[i] = 0.0
-                save_lo[i] = 0
-                save_hi[i] = 0
-                pen = ystar_c[i] - y0_c[i]
-                if pen <= 0.0:
-                    continue
-                w_ii = w_head[i]
-                if on[i]:
-                    w_ii += _quad4(N6c[i], blocks[el[i]], N6c[i])
-                lam[i] = k_s * pen / (1.0 + k_s * c_y * w_ii)
-                if on[i]:
-                    lo = 4 * (el[i] - W)
-                    aa = max(lo, 0)
-                    bb = min(lo + L + 4, n)
-                    for ti in range(aa, bb):
-                        save[i, ti - aa] = an[ti]
-                    save_lo[i] = aa
-                    save_hi[i] = bb
-                    crng[0] = n
-                    crng[1] = 0
-                    _add_contact(an, el[i], N6c[i], one_af * lam[i], E, W, L, crng)
-            for j in range(nd):   # k_d > 0: slack iff y > y*
-                uc = ((u[ic[j]] + dt * v[ic[j]]) + cu * a[ic[j]]) + bdt2 * an[ic[j]]
-                um = ((u[im[j]] + dt * v[im[j]]) + cu * a[im[j]]) + bdt2 * an[im[j]]
-                if uc - um > ystar_d[j]:
-                    fast = False
-                    break
-            if not fast:      # a dropper went slack: undo the contact corrections, use the active set
-                for i in range(n_p - 1, -1, -1):
-                    for ti in range(save_lo[i], save_hi[i]):
-                        an[ti] = save[i, ti - save_lo[i]]
-            else:
+            fast = _fast_contact(on, el, N6c, y0_c, ystar_c, w_head, blocks, E, W, L, k_s, c_y, one_af, lam,
+                                 an, save, save_lo, save_hi, crng, u, v, a, ic, im, dt, cu, bdt2, ystar_d, yd0)
+            if fast:
                 for j in range(nd):
                     slack_now[j] = slack_prev[j]
                     mu_now[j] = mu_prev[j]
-        if not fast:
+        if not fast:   # slack droppers (or close pantographs): the active-set solve
             ist[2] += 1
-            for j in range(nd):
-                uc = ((u[ic[j]] + dt * v[ic[j]]) + cu * a[ic[j]]) + bdt2 * an[ic[j]]
-                um = ((u[im[j]] + dt * v[im[j]]) + cu * a[im[j]]) + bdt2 * an[im[j]]
-                yd0[j] = uc - um
+            _dropper_trial(u, v, a, an, ic, im, dt, cu, bdt2, yd0)
             ok = _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_prev, c_y, one_af, bdt2, k_s, k_d,
                              ystar_d, heads, Sp, blocks, Z2, E, Dz, dstart, wdd, ic, im, W, L,
                              delta, rng, deltap, lam, mu_now, act_c, slack_now, new_c, new_d)
             if not ok:
                 ist[1] += 1
-            for ti in range(rng[0], rng[1]):
-                an[ti] += delta[ti]
-                delta[ti] = 0.0
+            for t in range(rng[0], rng[1]):
+                an[t] += delta[t]
+                delta[t] = 0.0
             rng[0] = n
             rng[1] = 0
-
-        # ---- pantographs and catenary: Newmark updates
-        for q in range(npn):
-            h = 0.0
-            for i in range(n_p):
-                h += SpH[q, i] * lam[i]
-            ap[q] = a0p[q] - one_af * h
-        for cc in range(nX):
-            t = 0.0
-            for k in range(nX):
-                t += Tm[cc, k] * Xp[k]
-            t2 = 0.0
-            for q in range(npn):
-                t2 += Ta[cc, q] * ap[q]
-            Xn[cc] = t + t2
-        for cc in range(nX):
-            Xp[cc] = Xn[cc]
-        for i in range(n):
-            ai = a[i]
-            ani = an[i]
-            vi = v[i]
-            u[i] = ((u[i] + dt * vi) + cu * ai) + bdt2 * ani
-            v[i] = (vi + vc * ai) + gdt * ani
-            a[i] = ani
-
-        any_slack_now = False
-        n_slack = 0
-        for j in range(nd):
-            if slack_now[j]:
-                any_slack_now = True
-                n_slack += 1
-        if any_slack_now or any_slack_prev:
-            for j in range(nd):
-                if slack_now[j] and not slack_prev[j]:
-                    slack_events[j] += 1
-                comp = k_d[j] * (u[ic[j]] - u[im[j]]) - N_static[j]
-                if comp > max_comp[j]:
-                    max_comp[j] = comp
-        for j in range(nd):
-            slack_prev[j] = slack_now[j]
-            mu_prev[j] = mu_now[j]
-        any_slack_prev = any_slack_now
-        for i in range(n_p):
-            lam_prev[i] = lam[i]
-            g_on[i] = on[i]
-            g_el[i] = el[i]
-            for k in range(6):
-                g_N6[i, k] = N6c[i, k]
-
-        k1s = step + 1
-        for i in range(n_p):
-            rec_pos[k1s, i] = pos[i]
-            rec_force[k1s, i] = lam[i]
-            for k in range(pan_size[i]):
-                rec_pan[k1s, i, k] = Xp[pan_start[i] + k]
-        for k in range(sup.size):
-            rec_sup[k1s, k] = u[sup[k]]
-        if any_slack_now:
-            rec_slack[k1s] = n_slack
+        _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt)
+        any_slack_prev = _bookkeeping(step + 1, any_slack_prev, slack_now, mu_now, slack_prev, mu_prev,
+                                      slack_events, max_comp, k_d, N_static, u, ic, im, lam, on, el, N6c, pos,
+                                      lam_prev, g_on, g_el, g_N6, Xp, pan_start, pan_size, sup, rec_pos,
+                                      rec_force, rec_pan, rec_sup, rec_slack)
     ist[0] = 1 if any_slack_prev else 0
     _set_mxcsr(mxcsr)
