@@ -142,7 +142,8 @@ class FEResult:
             f"FE pantograph-catenary run: preset {p.get('preset', '-')}, {p['speed_kmh']:g} km/h, "
             f"{p['n_spans']} spans, element {p['element_length_m']:g} m, dt {1e3 * p['time_step_s']:g} ms\n"
             f"  {self.n_dof} DOFs, {self.simulated_time:.2f} s simulated in {self.wall_time:.2f} s "
-            f"(real-time factor {self.real_time_factor:.1f}); dropper slack events {self.dropper_slack_events}\n"
+            f"(real-time factor {self.real_time_factor:.1f}, {p.get('backend', 'numpy')} step loop); "
+            f"dropper slack events {self.dropper_slack_events}\n"
             f"  analysis section: spans {p['analysis_spans'][0]}-{p['analysis_spans'][1]}, "
             f"window {self.analysis_windows[0][0]:.3f}-{self.analysis_windows[0][1]:.3f} s"
         )

@@ -159,6 +159,7 @@ def simulate(
         "window_radius_stations": history.window_radius,
         "active_set_steps": history.general_steps,
         "unconverged_steps": history.unconverged_steps,
+        "backend": history.backend,   # step loop that ran: "numba" (compiled) or "numpy" (fallback)
         "external_load": external_load is not None,
     }
     n_dof = model.n_dof + sum(p.pantograph.n_masses for p in pans)
