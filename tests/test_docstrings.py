@@ -21,6 +21,11 @@ MODULES = [
     "pantodyn.studies.wind_coupling",
     "pantodyn.studies.electrothermal",
     "pantodyn.studies.sensitivity",
+    "pantodyn.studies.stiffness",
+    "pantodyn.studies.defects",
+    "pantodyn.studies.fe_wind",
+    "pantodyn.catenary",
+    "pantodyn.pantograph",
 ]
 
 

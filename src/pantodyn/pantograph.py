@@ -109,7 +109,8 @@ class LumpedMassPantograph(ParameterSet):
 
 
 def en50318_pantograph(**overrides) -> LumpedMassPantograph:
-    """EN 50318:2002 reference 2-mass pantograph (values of the ``en50318-2002`` preset)."""
+    """EN 50318:2002 reference 2-mass pantograph (values of the ``en50318-2002`` preset);
+    keyword ``overrides`` replace :class:`LumpedMassPantograph` fields."""
     from pantodyn.presets import load_preset
 
     from pantodyn.catenary.preset import pantograph_from_section
