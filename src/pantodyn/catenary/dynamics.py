@@ -85,6 +85,7 @@ class RawHistory:
     general_steps: int
     window_radius: int
     backend: str = "numpy"          # step loop that ran: "numba" (compiled) or "numpy"
+    final_displacement: np.ndarray | None = None   # (n_dof,) catenary q at the last step [m]
     compile_seconds: float = 0.0    # numba import + kernel load / compilation in this run [s]
 
 
@@ -420,7 +421,7 @@ class TimeIntegrator:
                 pantograph_displacement=rec_pan, support_uplift=rec_sup, slack_droppers=rec_slack,
                 dropper_slack_events=self._expand(slack_events), max_dropper_compression=self._expand(max_comp),
                 unconverged_steps=int(ist[1]), general_steps=int(ist[2]), window_radius=W, backend="numba",
-                compile_seconds=compile_s,
+                compile_seconds=compile_s, final_displacement=state["u"].copy(),
             )
 
         for step in range(n_steps):
@@ -539,4 +540,5 @@ class TimeIntegrator:
             pantograph_displacement=rec_pan, support_uplift=rec_sup, slack_droppers=rec_slack,
             dropper_slack_events=self._expand(slack_events), max_dropper_compression=self._expand(max_comp),
             unconverged_steps=unconverged, general_steps=general_steps, window_radius=W,
+            final_displacement=u.copy(),
         )
