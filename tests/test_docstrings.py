@@ -21,6 +21,7 @@ MODULES = [
     "pantodyn.studies.wind_coupling",
     "pantodyn.studies.electrothermal",
     "pantodyn.studies.sensitivity",
+    "pantodyn.reduction",
     "pantodyn.studies.stiffness",
     "pantodyn.studies.defects",
     "pantodyn.studies.fe_wind",

@@ -171,9 +171,15 @@ def modal_basis(model, count: int | None = None) -> ModalBasis:
         freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * math.pi)
         complete = True
     else:
+        from threadpoolctl import threadpool_limits
+
         from pantodyn.catenary.modal import natural_modes
 
-        modes = natural_modes(model, int(count))
+        # ARPACK's work is sparse solves and thin dense products: BLAS threads only add
+        # synchronisation (measured 4 s single-threaded vs 20-25 s with two threads for 320
+        # modes of the EN 50318 line on the shared two-core machine)
+        with threadpool_limits(limits=1, user_api="blas"):
+            modes = natural_modes(model, int(count))
         freqs, shapes, complete = modes.frequencies, modes.shapes, False
     return ModalBasis(
         frequencies_hz=np.asarray(freqs, dtype=float),

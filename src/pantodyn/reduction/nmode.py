@@ -316,18 +316,24 @@ def residual_flexibility(model, basis: ModalBasis, positions, flexibility=None) 
 
 
 def resolve_backend(backend: str | None = None) -> str:
-    """"numba" or "numpy" for ``backend`` in ("auto", "numba", "numpy"); None means "auto".
+    """"numba" or "numpy" for ``backend`` in ("auto", "numba", "numpy").
 
-    "auto" runs the compiled loop when numba is installed (the optional ``fast`` extra).
+    None: the environment variable ``PANTODYN_NMODE_BACKEND``, else ``PANTODYN_FE_BACKEND``
+    (the FE's switch), else "auto"; "auto" runs the compiled loop when numba is installed
+    (the optional ``fast`` extra).
 
     Parameters
     ----------
     backend : str or None
         Requested step loop.
     """
+    import os
+
     from pantodyn.reduction import _nmode_kernel
 
-    name = "auto" if backend is None else str(backend).strip().lower()
+    if backend is None:
+        backend = os.environ.get("PANTODYN_NMODE_BACKEND") or os.environ.get("PANTODYN_FE_BACKEND") or "auto"
+    name = str(backend).strip().lower() or "auto"
     if name not in BACKENDS:
         from pantodyn.errors import did_you_mean
 

@@ -373,7 +373,8 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
                   normalisation: str = "path_rms", pantograph_reduction: str = "guyan",
                   droppers: str = "tension_only", static_correction: bool = False, convergence: bool = False,
                   convergence_counts=None, n_spans: int | None = None, element_length: float | None = None,
-                  time_step: float | None = None, backend: str | None = None, progress=None) -> ReductionStudy:
+                  time_step: float | None = None, backend: str | None = None, basis=None,
+                  progress=None) -> ReductionStudy:
     """Reduce an FE preset and compare every reduced model with the FE run (module docstring).
 
     Parameters
@@ -407,6 +408,9 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         FE settings [m], [s] (defaults: the converged FE settings).
     backend : {"auto", "numba", "numpy"}, optional
         Step loop of the N-mode model.
+    basis : ModalBasis, optional
+        Modes computed before on the same line and mesh (reused instead of a new eigen-solution;
+        it must hold every mode the options need).
     progress : callable, optional
         ``progress(message)`` called before each stage.
     """
@@ -461,9 +465,15 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         count = min(max(wanted), n_free - 2)
         if count >= n_free - 2:
             count = None
-    say("modal analysis" + (" (all modes, dense solver)" if count is None else f" ({count} modes, shift-invert Lanczos)"))
     t0 = _time.perf_counter()
-    basis = modal_basis(model, count)
+    if basis is None:
+        say("modal analysis" + (" (all modes, dense solver)" if count is None else f" ({count} modes, shift-invert Lanczos)"))
+        basis = modal_basis(model, count)
+    else:
+        need = n_free if count is None else count
+        if basis.station_positions.size != model.mesh.n_stations or basis.n_modes < min(need, n_free - 2):
+            raise ParameterError(f"basis: computed on another mesh or holds {basis.n_modes} modes, fewer than the "
+                                 f"{need} needed [-]")
     t_modal = _time.perf_counter() - t0
     part = modal_participation(basis.truncate(min(PARTICIPATION_MODES, basis.n_modes)), speed, pan.uplift_force(speed),
                                window, time_step=settings.time_step, spectral_radius=settings.spectral_radius)

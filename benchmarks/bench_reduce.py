@@ -1,0 +1,111 @@
+"""Modal reduction: speed of the reduced models against the FE run, and the N-mode convergence.
+
+Usage: ``python benchmarks/bench_reduce.py [--presets en50318-2002:250 benchmark-2015:275] [--repeat 3]
+[--no-convergence] [--table-speeds]``
+
+Prints, per case (preset:speed in km/h):
+
+1. the extraction: dominant mode, its share, the extracted m_c, k_c and the frequency
+   sqrt(k_c / m_c) against the eigensolver's (the frequency-reproduction figure);
+2. wall times (best of ``--repeat``) of the FE run and of the two-coordinate model (both
+   variants) on the same scenario, and the speed-up FE / ROM;
+3. with the full modal basis (dense solver, every mode): the N-mode model's contact-force SD
+   error against the FE for N on a geometric grid, the smallest N with an SD error below 5 %
+   (bisection between grid points), its wall time and speed-up; for tension-only droppers
+   (the FE's law) and, for the error budget, with the droppers held taut (the linear line);
+4. with ``--table-speeds``: the Eq. (9) tables of docs/validation.md (both presets, two speeds).
+
+Timings vary with the load of the (shared) machine; the figures are printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def best_of(fn, repeat):
+    out, best = None, float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return out, best
+
+
+def case(name: str, kmh: float, repeat: int, convergence: bool) -> None:
+    from pantodyn.catenary import FESettings, build_catenary, load_fe_preset, simulate
+    from pantodyn.reduction import modal_basis, run_reduction
+    from pantodyn.rom import simulate as rom_simulate
+
+    print(f"\n=== {name}, {kmh:g} km/h ===")
+    pr = load_fe_preset(name)
+    v = kmh / 3.6
+    model = build_catenary(pr.catenary, FESettings().element_length)
+    simulate(model, pr.pantograph, v, contact=pr.contact)            # warm-up (numba kernels, caches)
+    fe, fe_wall = best_of(lambda: simulate(model, pr.pantograph, v, contact=pr.contact, lowpass_hz=pr.lowpass_hz), repeat)
+    study = run_reduction(name, kmh)
+    rm = study.reduced_models["modal"]
+    basis_f = rm.mode_frequency_hz * 2 * np.pi
+    print(f"dominant mode {rm.mode + 1} ({rm.mode_frequency_hz:.4f} Hz), share {100 * rm.participation.dynamic_share[rm.mode]:.1f} %")
+    for var, r in study.reduced_models.items():
+        p = r.parameters
+        w = np.sqrt(p.k_c / p.m_c)
+        print(f"  {var:>6}: m_c {p.m_c:10.3f} kg  k_c {p.k_c:10.1f} N/m  c_c {p.c_c:8.3f} N s/m  sqrt(k_c/m_c) {w:.6f} rad/s "
+              f"vs eigsh {basis_f:.6f} rad/s (rel. diff {abs(w / basis_f - 1):.1e})")
+    print(f"  Eq. 11 with the modal mass and the static k_eq: {rm.to_dict()['eq11_frequency_with_modal_mass_rad_s']:.3f} rad/s")
+    print(f"FE run: {fe_wall:.3f} s (best of {repeat}; {fe.n_dof} DOFs, {fe.simulated_time:.2f} s simulated)")
+    for var, r in study.reduced_models.items():
+        res, wall = best_of(lambda: rom_simulate(r.parameters, r.scenario), repeat)
+        print(f"two-coordinate ({var}): {1e3 * wall:.1f} ms, {len(res.separation_times)} contact losses located; "
+              f"speed-up {fe_wall / wall:.1f}x")
+        for label, sc in (("pre-sag 0", r.scenario.replace(presag=0.0)),
+                          ("pre-sag 0, alpha 0", r.scenario.replace(presag=0.0, stiffness_variation=0.0))):
+            res2, wall2 = best_of(lambda: rom_simulate(r.parameters, sc), repeat)
+            print(f"    same run with {label}: {1e3 * wall2:.1f} ms (speed-up {fe_wall / wall2:.0f}x), "
+                  f"SD {res2.indicators.contact_force_sd_N:.2f} N")
+    if not convergence:
+        return
+    t0 = time.perf_counter()
+    basis = modal_basis(model, None)
+    print(f"full modal basis (dense eigh, {basis.n_modes} modes): {time.perf_counter() - t0:.1f} s")
+    for droppers in ("tension_only", "taut"):
+        st = run_reduction(name, kmh, convergence=True, droppers=droppers, basis=basis)
+        print(f"-- droppers {droppers}")
+        print(st.convergence.summary().replace("\n", "\n   "))
+
+
+def tables() -> None:
+    from pantodyn.reduction import run_reduction
+
+    print("\n=== Eq. (9) tables (two-coordinate model; N-mode model with 320 modes) ===")
+    for name, speeds in (("en50318-2002", (250.0, 300.0)), ("benchmark-2015", (275.0, 320.0))):
+        for kmh in speeds:
+            st = run_reduction(name, kmh, modes=320)
+            print(f"\n{name} {kmh:g} km/h: FE {st.fe_wall_time:.2f} s")
+            for err in (*st.rom_errors.values(), st.nmode_error):
+                cells = []
+                for r in err.rows:
+                    e = "undef." if not np.isfinite(r.error_percent) else f"{r.error_percent:.1f}"
+                    cells.append(f"{r.indicator}: FE {r.reference:.5g} / red. {r.rom:.5g} -> {e} %")
+                print(f"  {err.model}: " + "; ".join(cells))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--presets", nargs="+", default=["en50318-2002:250", "benchmark-2015:275"])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-convergence", action="store_true")
+    ap.add_argument("--table-speeds", action="store_true")
+    args = ap.parse_args()
+    for item in args.presets:
+        name, kmh = item.split(":")
+        case(name, float(kmh), args.repeat, not args.no_convergence)
+    if args.table_speeds:
+        tables()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,355 @@
+"""Modal reduction of the FE model (paper Eqs. 2-3, 9): extraction, N-mode model, error tables."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pantodyn.catenary import CatenaryParameters, FESettings, build_catenary, load_fe_preset, simulate
+from pantodyn.catenary.integrator import integrate_linear
+from pantodyn.errors import ParameterError
+from pantodyn.pantograph import LumpedMassPantograph
+from pantodyn.reduction import (
+    ApplicabilityThresholds,
+    contact_wire_flexibility,
+    extract_reduced_model,
+    fe_contact_point_uplift,
+    modal_basis,
+    modal_participation,
+    moving_force_response,
+    reduce_pantograph,
+    reduction_error,
+    relative_error_percent,
+    residual_flexibility,
+    simulate_modes,
+    stiffness_variation,
+)
+from pantodyn.reduction import _nmode_kernel
+from pantodyn.rom import simulate as rom_simulate
+from pantodyn.rom.config import build_rom_inputs, read_config
+from pantodyn.studies.stiffness import static_stiffness_profile
+
+SPEED = 250.0 / 3.6
+
+
+# ----------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def reference():
+    """EN 50318 reference case at 250 km/h: line, FE run, 320 modes, ranking, k_eq profile."""
+    pr = load_fe_preset("en50318-2002")
+    model = build_catenary(pr.catenary, FESettings().element_length)
+    fe = simulate(model, pr.pantograph, SPEED, contact=pr.contact, lowpass_hz=pr.lowpass_hz)
+    basis = modal_basis(model, 320)
+    window = fe.analysis_windows[0]
+    part = modal_participation(basis.truncate(60), SPEED, pr.pantograph.uplift_force(SPEED), window)
+    profile = static_stiffness_profile(model, force=pr.pantograph.uplift_force(SPEED), span=5)
+    return {"preset": pr, "model": model, "fe": fe, "basis": basis, "part": part, "profile": profile, "window": window}
+
+
+@pytest.fixture(scope="module")
+def small():
+    """3 spans, 2 m elements (432 free DOFs): every mode is affordable (dense eigh)."""
+    model = build_catenary(CatenaryParameters(n_spans=3), 2.0)
+    return model, modal_basis(model), FESettings(element_length=2.0)
+
+
+def _extract(ref, variant="modal", **kw):
+    pr = ref["preset"]
+    return extract_reduced_model(ref["model"], ref["basis"], ref["part"], ref["profile"], pr.pantograph, pr.contact,
+                                 speed=SPEED, window=ref["window"], presag=pr.catenary.max_presag, time_step=1e-3,
+                                 lowpass_hz=20.0, variant=variant, **kw)
+
+
+# ----------------------------------------------------------------------------- modal analysis
+def test_dense_and_lanczos_modes_agree(small):
+    model, full, _ = small
+    lanczos = modal_basis(model, 20)
+    # two independent eigensolvers (LAPACK dense, ARPACK shift-invert) on the same M, K:
+    # ARPACK converges to ~1e-12; 1e-9 relative leaves margin for the dense solver's rounding
+    assert np.max(np.abs(lanczos.frequencies_hz / full.frequencies_hz[:20] - 1)) < 1e-9
+    # mass normalisation recomputed from the matrices: phi^T M phi = 1, phi^T K phi = omega^2
+    m, k = full.modal_mass_and_stiffness(model)
+    assert np.max(np.abs(m - 1)) < 1e-9
+    assert np.max(np.abs(k / full.omega ** 2 - 1)) < 1e-8
+
+
+def test_rayleigh_damping_is_diagonal_in_the_modal_basis(small):
+    model, basis, _ = small
+    M, K = model.matrices()
+    a, b = model.rayleigh
+    phi = basis.shapes[model.mesh.free_dofs]
+    C_modal = phi.T @ ((a * M + b * K) @ phi)
+    # Rayleigh damping is a M + b K, so Phi^T C Phi = diag(a + b omega^2) exactly (rounding only)
+    off = C_modal - np.diag(np.diag(C_modal))
+    assert np.max(np.abs(off)) < 1e-8 * np.max(np.abs(np.diag(C_modal)))
+    assert np.allclose(np.diag(C_modal), 2 * basis.damping_ratios * basis.omega, rtol=1e-8)
+
+
+def test_participation_ranks_the_first_band(reference):
+    part = reference["part"]
+    assert math.isclose(part.dynamic_share.sum(), 1.0, rel_tol=1e-12)
+    # the dominant mode lies in the first pass band (the n_spans = 10 lowest modes, 0.83-1.02 Hz),
+    # which carries most of the contact-wire motion; no single mode carries most of it
+    assert part.dominant_mode < 10
+    assert part.dynamic_share[:10].sum() > 0.8
+    assert part.dynamic_share[part.dominant_mode] < 0.5
+
+
+# ----------------------------------------------------------------------------- extraction
+@pytest.mark.parametrize("normalisation", ["path_rms", "antinode"])
+def test_extracted_mass_and_stiffness_reproduce_the_fe_mode_frequency(reference, normalisation):
+    rm = _extract(reference, normalisation=normalisation)
+    omega_fe = reference["basis"].omega[rm.mode]
+    # m_c, k_c are Rayleigh quotients recomputed from the FE matrices; for an eigenvector they
+    # equal its eigenvalue to the eigensolver's precision (~1e-10), far inside the issue's 0.1 %
+    assert abs(rm.natural_frequency_rad_s / omega_fe - 1) < 1e-3
+    assert abs(rm.natural_frequency_rad_s / omega_fe - 1) < 1e-8
+    # the scaling changes m_c and k_c together, never their ratio
+    assert rm.parameters.m_c > 0 and rm.parameters.k_c > 0
+
+
+def test_static_variant_keeps_the_frequency_and_the_span_average_stiffness(reference):
+    rm = _extract(reference, "static")
+    assert rm.parameters.k_c == pytest.approx(reference["profile"].span_average, rel=1e-12)
+    # Eq. (11) read backwards: m_c = k_c / omega^2 of the FE mode
+    assert abs(rm.natural_frequency_rad_s / reference["basis"].omega[rm.mode] - 1) < 1e-12
+    # same damping ratio as the mode: c_c = 2 zeta sqrt(k_c m_c)
+    p = rm.parameters
+    assert p.c_c / (2 * math.sqrt(p.k_c * p.m_c)) == pytest.approx(rm.damping_ratio, rel=1e-12)
+
+
+def test_stiffness_variation_recovers_a_cosine_profile():
+    class Profile:
+        positions = np.linspace(100.0, 160.0, 601)
+        stiffness = 3000.0 * (1 + 0.3 * np.cos(2 * np.pi * (positions - 100.0) / 60.0))
+
+    # trapezoid rule on a periodic integrand over a whole period is spectrally accurate: 1e-12
+    assert stiffness_variation(Profile, 100.0, 60.0) == pytest.approx(0.3, abs=1e-12)
+
+
+def test_guyan_pantograph_is_exact_in_statics():
+    pan = LumpedMassPantograph(masses=(7.2, 15.0), stiffnesses=(4200.0, 50.0), dampings=(10.0, 90.0))
+    red = reduce_pantograph(pan, SPEED)
+    k0, k1 = 4200.0, 50.0
+    # closed forms of the static condensation of a 2-mass chain onto the head
+    assert red.k_p == pytest.approx(k0 * k1 / (k0 + k1), rel=1e-12)
+    t = k0 / (k0 + k1)
+    assert red.m_p == pytest.approx(7.2 + 15.0 * t * t, rel=1e-12)
+    assert red.c_p == pytest.approx(10.0 * (1 - t) ** 2 + 90.0 * t * t, rel=1e-12)
+    # the head's static displacement under a head force equals the chain's
+    _, _, K = pan.matrices()
+    x = np.linalg.solve(K, np.array([1.0, 0.0]))
+    assert x[0] == pytest.approx(1.0 / red.k_p, rel=1e-12)
+    head = reduce_pantograph(pan, SPEED, "head")
+    assert head.m_p == 7.2 and head.k_p == red.k_p
+    with pytest.raises(ParameterError, match="did you mean 'guyan'"):
+        reduce_pantograph(pan, SPEED, "guyen")
+
+
+def test_extracted_rom_round_trips_through_a_config_file(reference, tmp_path):
+    rm = _extract(reference)
+    path = rm.write_config(tmp_path / "rom.toml")
+    params, scenario, base = build_rom_inputs(config=read_config(path))
+    assert base == "none"
+    assert params == rm.parameters
+    assert scenario == rm.scenario
+    res = rom_simulate(params, scenario)
+    assert res.indicators.duration_s == pytest.approx(reference["window"][1] - reference["window"][0], abs=2e-3)
+
+
+# ----------------------------------------------------------------------------- N-mode model
+def test_all_modes_reproduce_the_linear_moving_load_response(small):
+    # independent solve: the FE's own generalised-alpha integrator on the full M, C, K with a
+    # moving consistent point load, against modal superposition with every mode retained
+    model, basis, _ = small
+    M, K = model.matrices(free_only=False)
+    a, b = model.rayleigh
+    free, con = model.mesh.free_dofs, model.mesh.constrained_dofs
+    v, F, dt, n_steps = 40.0, 100.0, 1e-3, 2500
+    L = model.layout.line_length
+
+    def load(t):
+        x = v * t
+        return model.point_force(x, F) if 0 <= x <= L else np.zeros(model.mesh.n_dof)
+
+    _, u_full = integrate_linear(M, K, a * M + b * K, dt, n_steps, rho_inf=0.8, force=load, constrained=con)
+    _, q = moving_force_response(basis, v, lambda t: F, dt, n_steps, spectral_radius=0.8)
+    u_modal = q @ basis.shapes.T
+    scale = np.max(np.abs(u_full[:, free]))
+    # generalised-alpha commutes with the (complete) modal transformation: the two solutions
+    # differ only by the rounding of two linear-algebra paths (dense eigenvectors vs banded
+    # Cholesky), ~1e-12 of the response; 1e-9 leaves room for accumulation over 2500 steps
+    assert np.max(np.abs(u_modal[:, free] - u_full[:, free])) < 1e-9 * scale
+
+
+def test_all_modes_reproduce_the_fe_time_loop_with_a_pantograph(small):
+    model, basis, st = small
+    pan = LumpedMassPantograph(static_uplift_force=40.0)   # light enough that no dropper slackens
+    fe = simulate(model, pan, 40.0, settings=st)
+    assert fe.dropper_slack_events == 0                      # the FE run is the linear system
+    nm = simulate_modes(model, basis, pan, 40.0, settings=st, droppers="taut")
+    f_fe = fe.dataset["contact_force"].values[:, 0]
+    # same scheme, same contact equation: agreement to rounding (observed 6e-11 N of ~40 N);
+    # 1e-8 N is still seven orders below the indicators' resolution
+    assert np.max(np.abs(nm.contact_force - f_fe)) < 1e-8
+    assert np.max(np.abs(nm.head_displacement - fe.dataset["pantograph_displacement"].values[:, 0, 0])) < 1e-12
+
+
+def test_all_modes_with_tension_only_droppers_reproduce_the_nonlinear_fe(small):
+    model, basis, st = small
+    pan = LumpedMassPantograph()                             # 120 N: droppers slacken
+    fe = simulate(model, pan, 40.0, settings=st)
+    assert fe.dropper_slack_events > 0
+    nm = simulate_modes(model, basis, pan, 40.0, settings=st, droppers="tension_only")
+    # the slack droppers enter the modal model through the same active set as in the FE, so a
+    # complete basis gives the FE run to rounding (observed 3e-11 N) and the same slack events
+    assert np.max(np.abs(nm.contact_force - fe.dataset["contact_force"].values[:, 0])) < 1e-8
+    assert nm.dropper_slack_events.sum() == fe.dropper_slack_events
+    taut = simulate_modes(model, basis, pan, 40.0, settings=st, droppers="taut")
+    assert np.max(np.abs(taut.contact_force - fe.dataset["contact_force"].values[:, 0])) > 1.0
+
+
+@pytest.mark.skipif(not _nmode_kernel.AVAILABLE, reason="numba not installed")
+def test_compiled_and_numpy_loops_agree(small):
+    model, basis, st = small
+    b = basis.truncate(60)
+    runs = [simulate_modes(model, b, LumpedMassPantograph(), 40.0, settings=st, backend=be, static_correction=True)
+            for be in ("numpy", "numba")]
+    # same operations in a different order: rounding only (1e-9 N of ~120 N)
+    assert np.max(np.abs(runs[0].contact_force - runs[1].contact_force)) < 1e-9
+    assert np.array_equal(runs[0].dropper_slack_events, runs[1].dropper_slack_events)
+
+
+def test_static_flexibility_matches_the_static_load_test(small):
+    model, basis, _ = small
+    G = contact_wire_flexibility(model)
+    x = 75.3
+    e = int(np.searchsorted(model.mesh.x, x, side="right") - 1)
+    from pantodyn.catenary.elements import shape_functions
+
+    N = shape_functions((x - model.mesh.x[e]) / model.mesh.element_length[e], model.mesh.element_length[e])
+    # an independent path: the FE static solve (active set; 1 N leaves every dropper taut)
+    k_eq = model.point_stiffness(x, 1.0).stiffness
+    assert 1.0 / (N @ G[e] @ N) == pytest.approx(k_eq, rel=1e-9)
+    # a complete basis carries the whole static flexibility: residual 0 to rounding
+    assert residual_flexibility(model, basis, [x], G)[0] < 1e-9 / k_eq
+    assert residual_flexibility(model, basis.truncate(10), [x], G)[0] > 0.1 / k_eq
+
+
+def test_nmode_sd_error_on_the_reference_case(reference):
+    """SD error vs N on EN 50318 at 250 km/h (tension-only droppers), and where it is not monotone.
+
+    Observed (docs/validation.md, full basis of 4800 modes): N = 1, 10, 40: 306-333 %; 80:
+    56 %; 160: 136 %; 320: 48 %; 640: 39 %; 1280: 30 %; 2400: 17 %; 3123: < 5 %; all: 0 %.
+    The error falls by an order of magnitude once the retained modes cover the 20 Hz
+    assessment band, but not monotonically: from N = 80 to 160 it rises because the excess
+    variance sits in 12-20 Hz (peaks at 17-18.5 Hz; 5070 N^2 at N = 160 against 100 N^2 in
+    the FE): a spurious oscillation of the head on the penalty spring against a truncated
+    wire that lacks its local flexibility, damped out only once the modes above 12 Hz are
+    retained (N = 200: 580 N^2). The all-mode limit is exact (tests above, on a small line);
+    here the affordable part (320 modes by Lanczos) is checked.
+    """
+    ref = reference
+    pr = ref["preset"]
+    fe_sd = ref["fe"].indicators.contact_force_sd_N
+
+    def error(n):
+        r = simulate_modes(ref["model"], ref["basis"].truncate(n), pr.pantograph, SPEED, contact=pr.contact)
+        return relative_error_percent(fe_sd, r.indicators.contact_force_sd_N)
+
+    low = [error(n) for n in (1, 10, 40)]
+    e80, e160, e320 = error(80), error(160), error(320)
+    # bands below 4 Hz only: the quasi-static uplift without the contact-wire's local
+    # flexibility, error > 3x the SD (the bound 200 % is half the observed 306-333 %)
+    assert min(low) > 200.0
+    # modes up to 18.7 Hz: the error drops by more than a factor 4 (observed 48 %)
+    assert e320 < min(low) / 4
+    assert e320 < 60.0
+    # the documented non-monotone step
+    assert e160 > e80
+
+
+def test_fe_uplift_from_the_contact_law_matches_the_nmode_wire_displacement(small):
+    model, basis, st = small
+    pan = LumpedMassPantograph(static_uplift_force=40.0)
+    fe = simulate(model, pan, 40.0, settings=st)
+    nm = simulate_modes(model, basis, pan, 40.0, settings=st, droppers="taut")
+    from pantodyn.catenary import ContactParameters
+
+    w = fe_contact_point_uplift(fe, model, pan, ContactParameters(), 40.0)
+    # the N-mode model records the wire displacement phi(x) . q directly; the FE value is
+    # inferred from the penalty law: the same number to rounding (1e-12 m) while in contact
+    # (near the far anchor this light pantograph loses contact, where the law says nothing)
+    touching = nm.contact_force > 0
+    assert touching.mean() > 0.95
+    assert np.max(np.abs(w - nm.wire_displacement)[touching]) < 1e-12
+
+
+# ----------------------------------------------------------------------------- Eq. (9), applicability
+def test_relative_error_eq9():
+    assert relative_error_percent(200.0, 150.0) == 25.0
+    assert relative_error_percent(-2.0, -1.0) == 50.0
+    assert relative_error_percent(0.0, 0.0) == 0.0
+    assert relative_error_percent(0.0, 1e-9) == math.inf
+
+
+def test_applicability_flag_trips_at_the_threshold():
+    ref = {"natural_frequency_rad_s": 5.0, "contact_wire_displacement_m": 0.05, "mean_contact_force_N": 100.0,
+           "contact_force_sd_N": 20.0, "p_contact_loss": 0.0, "p_contact_loss_gaussian": 1e-3}
+    within = dict(ref, contact_force_sd_N=25.0)              # 25 % = the default SD threshold
+    err = reduction_error("test", ref, within)
+    assert err.row("contact_force_sd_N").error_percent == pytest.approx(25.0)
+    assert err.applicable
+    above = dict(ref, contact_force_sd_N=25.01)
+    err = reduction_error("test", ref, above)
+    assert not err.row("contact_force_sd_N").applicable and not err.applicable
+    assert "NOT APPLICABLE" in err.verdict() and "contact-force SD" in err.verdict()
+    # a user threshold moves the limit
+    loose = ApplicabilityThresholds.from_strings(["contact-force-sd=30"])
+    assert reduction_error("test", ref, above, loose).applicable
+    # contact loss where the reference has none: Eq. (9) undefined, never applicable
+    lost = dict(ref, p_contact_loss=0.01)
+    err = reduction_error("test", ref, lost)
+    assert err.row("p_contact_loss").to_dict()["error_percent"] is None and not err.applicable
+    with pytest.raises(ParameterError, match="did you mean 'contact_force_sd'"):
+        ApplicabilityThresholds.from_strings(["contact_force_sdd=3"])
+    with pytest.raises(ParameterError):
+        ApplicabilityThresholds(contact_force_sd=-1.0)
+
+
+def test_two_coordinate_model_is_flagged_on_the_reference_case(reference):
+    """The extracted two-coordinate model against the FE run: not applicable (docs/validation.md)."""
+    ref = reference
+    from pantodyn.reduction.study import _indicator_values, _window_mean
+
+    fe = ref["fe"]
+    pr = ref["preset"]
+    uplift = fe_contact_point_uplift(fe, ref["model"], pr.pantograph, pr.contact, SPEED)
+    reference_values = {"natural_frequency_rad_s": float(ref["basis"].omega[ref["part"].dominant_mode]),
+                        "contact_wire_displacement_m": _window_mean(fe.dataset["time"].values, uplift, ref["window"]),
+                        **_indicator_values(fe.indicators)}
+    rm = _extract(ref)
+    res = rom_simulate(rm.parameters, rm.scenario)
+    values = {"natural_frequency_rad_s": rm.natural_frequency_rad_s,
+              "contact_wire_displacement_m": float(res.dataset["x_c"].values[res.time >= ref["window"][0]].mean()),
+              **_indicator_values(res.indicators)}
+    err = reduction_error("two-coordinate", reference_values, values)
+    assert err.row("natural_frequency_rad_s").error_percent < 1e-6
+    # the contact-force SD of the single-mode model is several times the FE's (pre-sag kinks
+    # hit the pantograph through the contact spring alone): far beyond the 25 % threshold
+    assert err.row("contact_force_sd_N").error_percent > 100.0
+    assert not err.applicable
+
+
+def test_bad_inputs_are_rejected(reference, small):
+    model, basis, st = small
+    with pytest.raises(ParameterError, match="droppers"):
+        simulate_modes(model, basis, LumpedMassPantograph(), 40.0, settings=st, droppers="slack")
+    with pytest.raises(ParameterError, match="different mesh"):
+        simulate_modes(reference["model"], basis, LumpedMassPantograph(), 40.0)
+    with pytest.raises(ParameterError, match="modes"):
+        basis.truncate(0)
+    with pytest.raises(ParameterError, match="variant"):
+        _extract(reference, "modall")
+    with pytest.raises(ParameterError, match="dense"):
+        modal_basis(build_catenary(CatenaryParameters(n_spans=20), 0.5))

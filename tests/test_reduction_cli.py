@@ -1,0 +1,90 @@
+"""``pantodyn reduce``, run as a user runs it: JSON contract, plain-words verdict, files, errors."""
+
+import json
+
+import pytest
+
+from pantodyn.cli import main
+
+ROW_KEYS = {"indicator", "reference", "rom", "error_percent", "threshold_percent", "applicable"}
+INDICATORS = ["natural_frequency_rad_s", "contact_wire_displacement_m", "mean_contact_force_N", "contact_force_sd_N",
+              "p_contact_loss", "p_contact_loss_gaussian"]
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def json_run():
+    """One ``reduce --json`` run with an N-mode model of 40 modes (shared by the JSON tests)."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["reduce", "--preset", "en50318-2002", "--speed", "250", "--modes", "40", "--json"])
+    return code, buf.getvalue()
+
+
+def test_reduce_json_contract(json_run):
+    code, out = json_run
+    assert code == 0
+    data = json.loads(out)                       # exactly one JSON object on stdout
+    for key in ("rows", "rom_parameters", "speedup", "modes"):
+        assert key in data
+    assert data["modes"] == 40
+    assert [r["indicator"] for r in data["rows"]] == INDICATORS
+    for row in data["rows"]:
+        assert set(row) == ROW_KEYS
+    assert set(data["rom_parameters"]) == {"m_c", "c_c", "k_c", "m_p", "c_p", "k_p", "k_int", "c_int", "F_up"}
+    assert data["speedup"] > 0
+    # both two-coordinate variants are reported with their own rows and verdicts
+    assert set(data["two_coordinate"]) == {"modal", "static"}
+    assert "NOT APPLICABLE" in data["two_coordinate"]["modal"]["verdict"]
+
+
+def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
+    code, out, _ = run(capsys, "reduce", "--speed", "250", "--out", str(tmp_path))
+    assert code == 0
+    assert "NOT APPLICABLE for quantitative assessment" in out
+    assert "Use the finite-element model" in out
+    for name in ("reduce.json", "reduce.nc", "reduce.png", "rom_modal.toml", "rom_static.toml"):
+        assert (tmp_path / name).is_file()
+    # the extracted model is an ordinary ROM config: `pantodyn rom --config` accepts it
+    code, out, _ = run(capsys, "rom", "--config", str(tmp_path / "rom_static.toml"), "--json")
+    assert code == 0
+    rom = json.loads(out)
+    saved = json.loads((tmp_path / "reduce.json").read_text())
+    assert rom["parameters"]["k_c"] == pytest.approx(saved["two_coordinate"]["static"]["extraction"]["rom_parameters"]["k_c"])
+    # same model, same scenario: the ROM command reproduces the SD of the table
+    sd_row = [r for r in saved["two_coordinate"]["static"]["rows"] if r["indicator"] == "contact_force_sd_N"][0]
+    assert rom["contact_force_sd_N"] == pytest.approx(sd_row["rom"], rel=1e-9)
+
+
+def test_reduce_thresholds_are_user_settable(capsys):
+    # every threshold loose except the contact-loss rows, whose reference is 0 (Eq. 9 undefined)
+    code, out, _ = run(capsys, "reduce", "--speed", "250", "--json", "--threshold", "contact_force_sd=1e6",
+                       "--threshold", "contact-wire-displacement=1e6")
+    assert code == 0
+    rows = {r["indicator"]: r for r in json.loads(out)["rows"]}
+    assert rows["contact_force_sd_N"]["threshold_percent"] == 1e6 and rows["contact_force_sd_N"]["applicable"]
+    assert rows["p_contact_loss"]["error_percent"] is None and not rows["p_contact_loss"]["applicable"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--speed", "250", "--threshold", "sd=3"], "unknown indicator 'sd'"),
+    (["--speed", "250", "--threshold", "contact_force_sd"], "NAME=PERCENT"),
+    (["--speed", "250", "--modes", "ten"], "--modes"),
+    (["--speed", "250", "--modes", "0"], "--modes"),
+    (["--speed", "-5"], "--speed"),
+    (["--speed", "250", "--preset", "paper-baseline"], "not the finite-element model"),
+])
+def test_reduce_bad_input_exits_2(capsys, tmp_path, args, message):
+    out_dir = tmp_path / "out"
+    code, out, err = run(capsys, "reduce", *args, "--out", str(out_dir))
+    assert code == 2
+    assert err.startswith("pantodyn: error:") and message in err
+    assert not out_dir.exists()                  # nothing written
