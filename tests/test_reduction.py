@@ -353,3 +353,30 @@ def test_bad_inputs_are_rejected(reference, small):
         _extract(reference, "modall")
     with pytest.raises(ParameterError, match="dense"):
         modal_basis(build_catenary(CatenaryParameters(n_spans=20), 0.5))
+
+
+def test_convergence_search_finds_the_smallest_count():
+    from pantodyn.reduction.study import _scan
+
+    # a synthetic error curve, non-monotone below N = 50 and crossing 5 % at N = 137
+    def error(n):
+        return 80.0 if n in (8, 9, 10) else (300.0 / n if n < 50 else 5.0 + (136.5 - n) * 0.01)
+
+    calls = []
+
+    class Result:
+        def __init__(self, n):
+            sd = 100.0 * (1 + error(n) / 100.0)
+            self.indicators = type("I", (), {"contact_force_sd_N": sd, "mean_contact_force_N": 100.0})()
+            self.wall_time, self.highest_frequency_hz = 0.01 * n, float(n)
+
+    def run_n(n):
+        calls.append(n)
+        return None, Result(n)
+
+    conv = _scan(run_n, [1, 10, 100, 1000], {"contact_force_sd_N": 100.0, "mean_contact_force_N": 100.0}, 1.0,
+                 lambda m: None)
+    # the grid brackets the crossing between 100 and 1000; bisection lands on 137 exactly
+    assert conv.smallest_n == 137
+    assert conv.speedup_at_smallest == pytest.approx(1.0 / 1.37)
+    assert len(calls) <= 4 + 10                   # grid + log2(900) bisection steps

@@ -60,15 +60,7 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
                           static_correction=static_correction, convergence=convergence, n_spans=n_spans,
                           progress=progress)
     data = study.to_dict()
-    written = []
-    if out_dir is not None:
-        from pantodyn.io import write_figure, write_json, write_netcdf
-
-        written.append(write_json(data, out_dir / "reduce.json"))
-        written.append(write_netcdf(study.to_xarray(), out_dir / "reduce.nc"))
-        written.append(write_figure(study.plot(), out_dir / "reduce.png"))
-        for v, rm in study.reduced_models.items():
-            written.append(rm.write_config(out_dir / f"rom_{v}.toml"))
+    written = study.write(out_dir) if out_dir is not None else []
     if as_json:
         echo_json(data)
         return

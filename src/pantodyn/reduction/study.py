@@ -260,6 +260,36 @@ class ReductionStudy:
             lines.append(self.convergence.summary())
         return "\n".join(lines)
 
+    def write(self, directory) -> list:
+        """Write reduce.json, reduce.nc, reduce.png and rom_<variant>.toml into ``directory`` (atomic files).
+
+        Parameters
+        ----------
+        directory : str or path
+            Output folder (created if missing).
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        from pathlib import Path
+
+        import matplotlib.pyplot as plt
+
+        from pantodyn.io import write_figure, write_json, write_netcdf
+
+        out = Path(directory)
+        written = [write_json(_jsonable(self.to_dict()), out / "reduce.json"), write_netcdf(self.to_xarray(), out / "reduce.nc")]
+        fig = self.plot()
+        try:
+            written.append(write_figure(fig, out / "reduce.png"))
+        finally:
+            plt.close(fig)
+        for v, rm in self.reduced_models.items():
+            written.append(rm.write_config(out / f"rom_{v}.toml"))
+        return written
+
     def to_xarray(self):
         """Contact-force histories of the FE, the two-coordinate and the N-mode runs (each on its own time axis)."""
         import xarray as xr
@@ -320,6 +350,19 @@ class ReductionStudy:
             ax.legend(fontsize=8)
         fig.tight_layout()
         return fig
+
+
+def _jsonable(value):
+    """inf / nan -> None, numpy scalars -> Python (the JSON of the CLI)."""
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if hasattr(value, "item") and callable(value.item) and not isinstance(value, (str, bytes)):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def fe_contact_point_uplift(fe, model, pantograph, contact, speed: float) -> np.ndarray:
