@@ -1,14 +1,21 @@
 """Speed and memory of the FE pantograph-catenary model (prints the figures; no assertions).
 
-Usage: ``python benchmarks/bench_fe.py [--repeat 3] [--spans 10 20 40]``
+Usage: ``python benchmarks/bench_fe.py [--repeat 3] [--spans 10 20 40] [--backends numba numpy]``
 
-- EN 50318 at 250 km/h, default (converged) settings: wall time, real-time factor (simulated
-  seconds per wall second, build + integration + post-processing), time per step, peak
-  resident memory of a fresh process (ru_maxrss) - each configuration runs in its own child
-  process, on one core (OPENBLAS_NUM_THREADS=1).
+- EN 50318 at 250 km/h, default (converged) settings, for each step-loop backend (compiled
+  numba kernels, numpy / LAPACK fallback): real-time factor RTF = simulated seconds per wall
+  second of ``run_preset`` (build + integration + post-processing), time per step of the
+  integration loop alone, peak resident memory (ru_maxrss). Every measurement runs in its own
+  child process on one core (OPENBLAS_NUM_THREADS=1) and does two runs: the *first run of the
+  process* (pays one-off costs: importing numba, loading the cached kernels, the lazy xarray
+  import of the post-processing) and a *warm* run (same process, everything loaded).
+  Median [min - max] over ``--repeat`` processes.
+- JIT compilation, reported apart: one child with an empty numba cache (NUMBA_CACHE_DIR in a
+  fresh temporary folder) compiles the kernels in its first run; the other children load them
+  from that cache.
 - How the cost grows with the line length (10 -> 40 spans): time per step and per step per DOF.
-- The floor set by the two O(n) kernels of each step, timed alone: the banded back-substitution
-  (LAPACK dpbtrs) and the stiffness SpMV.
+- The O(n) kernels of a step timed alone: banded back-substitution (LAPACK dpbtrs vs the
+  compiled register sweeps) and the stiffness product (scipy CSR vs compiled DIA).
 """
 
 from __future__ import annotations
@@ -19,16 +26,30 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 
 CHILD = r"""
 import json, resource, sys, time
+import pantodyn.catenary.dynamics as D
 from pantodyn.catenary.simulation import run_preset
 spans = int(sys.argv[1])
-r = run_preset("en50318-2002", 250.0, n_spans=spans)
-steps = round(r.simulated_time / r.parameters["time_step_s"])
-print(json.dumps({"spans": spans, "n_dof": r.n_dof, "wall_s": r.wall_time, "simulated_s": r.simulated_time,
-                  "rtf": r.real_time_factor, "steps": steps, "us_per_step": 1e6 * r.wall_time / steps,
-                  "active_set_steps": r.parameters["active_set_steps"],
+loops = []
+_run = D.TimeIntegrator.run
+def run(self, *a, **k):
+    t0 = time.perf_counter()
+    h = _run(self, *a, **k)
+    loops.append((time.perf_counter() - t0, h.compile_seconds))
+    return h
+D.TimeIntegrator.run = run
+runs = []
+for _ in range(2):          # first run of the process, then warm
+    r = run_preset("en50318-2002", 250.0, n_spans=spans)
+    steps = round(r.simulated_time / r.parameters["time_step_s"])
+    runs.append({"wall_s": r.wall_time, "rtf": r.real_time_factor, "loop_s": loops[-1][0],
+                 "kernel_load_s": loops[-1][1], "us_per_step": 1e6 * (loops[-1][0] - loops[-1][1]) / steps})
+print(json.dumps({"spans": spans, "n_dof": r.n_dof, "steps": steps, "simulated_s": r.simulated_time,
+                  "backend": r.parameters["backend"], "active_set_steps": r.parameters["active_set_steps"],
+                  "first": runs[0], "warm": runs[1],
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
@@ -36,52 +57,110 @@ KERNELS = r"""
 import json, sys, time
 import numpy as np
 from scipy.linalg import lapack
+from pantodyn.catenary import _kernels as kern
 from pantodyn.catenary.dynamics import PantographOnLine, TimeIntegrator
 from pantodyn.catenary.model import build_catenary
 from pantodyn.catenary.preset import load_fe_preset
-from pantodyn.pantograph import LumpedMassPantograph
 pr = load_fe_preset("en50318-2002", n_spans=int(sys.argv[1]))
 m = build_catenary(pr.catenary, 0.5)
 ti = TimeIntegrator(m, [PantographOnLine(pr.pantograph, 0.0)], 69.4, 5e4, 1e-3)
 b = np.random.default_rng(0).random(ti.n)
+out = {"n": ti.n, "window_radius": ti.local.radius,
+       "dpbtrs_us": None, "spmv_us": None, "sweeps_us": None, "dia_us": None}
 def best(f, n=300):
-    out = []
-    for _ in range(5):
+    f()
+    t = []
+    for _ in range(7):
         t0 = time.perf_counter()
         for _ in range(n): f()
-        out.append((time.perf_counter() - t0) / n * 1e6)
-    return min(out)
-print(json.dumps({"dpbtrs_us": best(lambda: lapack.dpbtrs(ti.solver.factor, b)),
-                  "spmv_us": best(lambda: ti.Kneg @ b), "n": ti.n, "window_radius": ti.local.radius}))
+        t.append((time.perf_counter() - t0) / n * 1e6)
+    return min(t)
+out["dpbtrs_us"] = best(lambda: lapack.dpbtrs(ti.solver.factor, b))
+out["spmv_us"] = best(lambda: ti.Kneg @ b)
+if kern.AVAILABLE:
+    G, R, rd = kern.factor_arrays(ti.solver.factor)
+    D = kern.band_diagonals(ti.Kneg)
+    work, x = b.copy(), np.empty(ti.n)
+    zp = np.zeros(ti.n + 2 * kern.KD); zp[kern.KD:-kern.KD] = b
+    def sweeps():
+        work[:] = b
+        kern.band_solve(G, R, rd, work, x)
+    out["sweeps_us"] = best(sweeps)
+    out["copy_us"] = best(lambda: work.__setitem__(slice(None), b))
+    out["dia_us"] = best(lambda: kern.band_matvec(D, zp, x))
+print(json.dumps(out))
 """
 
 
-def child(code: str, *args) -> dict:
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, env=env, check=True)
+def child(code: str, *args, env_extra=None) -> dict:
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
+               NUMBA_NUM_THREADS="1")
+    env.update(env_extra or {})
+    out = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def stats(values) -> str:
+    values = list(values)
+    return f"{statistics.median(values):6.1f} [{min(values):5.1f} - {max(values):5.1f}]"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="child processes per configuration")
     ap.add_argument("--spans", type=int, nargs="+", default=[10, 20, 40])
+    ap.add_argument("--backends", nargs="+", default=["numba", "numpy"], choices=["numba", "numpy"])
     args = ap.parse_args()
-    print("EN 50318:2002, 250 km/h, default settings (element 0.5 m, dt 1 ms), one core")
-    print(f"{'spans':>5} {'n_dof':>7} {'steps':>6} {'wall [s]':>9} {'RTF':>6} {'us/step':>8} {'ns/step/DOF':>11} "
-          f"{'peak RSS [MB]':>13}  (best of {args.repeat}; median RTF)")
+    cache = tempfile.mkdtemp(prefix="pantodyn-numba-cache-")
+    env_base = {"NUMBA_CACHE_DIR": cache}
+    print("EN 50318:2002, 250 km/h, default settings (element 0.5 m, dt 1 ms), one core (OPENBLAS_NUM_THREADS=1)")
+    if "numba" in args.backends:
+        try:
+            c = child(CHILD, args.spans[0], env_extra=dict(env_base, PANTODYN_FE_BACKEND="numba"))
+        except RuntimeError as exc:
+            print(f"numba backend unavailable: {str(exc).strip().splitlines()[-1]}")
+            args.backends = [b for b in args.backends if b != "numba"]
+        else:
+            f = c["first"]
+            print(f"JIT compilation (empty numba cache, first run of a process, {c['spans']} spans): "
+                  f"run_preset {f['wall_s']:.2f} s wall, of which numba import + compilation {f['kernel_load_s']:.2f} s; "
+                  f"the kernels are then cached on disk")
+    print(f"\nmedian [min - max] of {args.repeat} processes; 'first': first run of a new process (one-off imports,"
+          " kernel load from the disk cache), 'warm': second run in the same process")
+    head = (f"{'backend':>7} {'spans':>5} {'n_dof':>6} {'steps':>6} {'RTF warm':>21} {'RTF first':>21} "
+            f"{'wall warm [s]':>13} {'us/step':>8} {'ns/step/DOF':>11} {'load [s]':>8} {'RSS [MB]':>8}")
+    print(head)
+    rows = {}
+    for backend in args.backends:
+        for spans in args.spans:
+            runs = [child(CHILD, spans, env_extra=dict(env_base, PANTODYN_FE_BACKEND=backend))
+                    for _ in range(args.repeat)]
+            assert all(r["backend"] == backend for r in runs), "backend not honoured"
+            r0 = runs[0]
+            us = statistics.median(r["warm"]["us_per_step"] for r in runs)
+            rows[(backend, spans)] = runs
+            print(f"{backend:>7} {spans:>5} {r0['n_dof']:>6} {r0['steps']:>6} {stats(r['warm']['rtf'] for r in runs):>21} "
+                  f"{stats(r['first']['rtf'] for r in runs):>21} "
+                  f"{statistics.median(r['warm']['wall_s'] for r in runs):>13.2f} {us:>8.1f} "
+                  f"{1e3 * us / r0['n_dof']:>11.2f} {statistics.median(r['first']['kernel_load_s'] for r in runs):>8.2f} "
+                  f"{max(r['peak_rss_mb'] for r in runs):>8.0f}", flush=True)
+    if "numba" in args.backends and "numpy" in args.backends:
+        print("\nspeed-up of the integration loop (numpy us/step / numba us/step, warm medians):",
+              ", ".join(f"{s} spans {statistics.median(r['warm']['us_per_step'] for r in rows[('numpy', s)]) / statistics.median(r['warm']['us_per_step'] for r in rows[('numba', s)]):.1f}x"
+                        for s in args.spans))
+    print("\nper-step O(n) kernels timed alone (best of 7 x 300 calls):")
     for spans in args.spans:
-        runs = [child(CHILD, spans) for _ in range(args.repeat)]
-        best = min(runs, key=lambda r: r["wall_s"])
-        med = statistics.median(r["rtf"] for r in runs)
-        print(f"{spans:>5} {best['n_dof']:>7} {best['steps']:>6} {best['wall_s']:>9.2f} {best['rtf']:>6.2f} "
-              f"{best['us_per_step']:>8.1f} {1e3 * best['us_per_step'] / best['n_dof']:>11.1f} "
-              f"{max(r['peak_rss_mb'] for r in runs):>13.0f}  (median RTF {med:.2f})")
-    print("\nper-step kernels timed alone (the floor of the step cost):")
-    for spans in args.spans:
-        k = child(KERNELS, spans)
-        print(f"  {spans:>3} spans, n = {k['n']}: banded solve (dpbtrs) {k['dpbtrs_us']:.1f} us, "
-              f"stiffness SpMV {k['spmv_us']:.1f} us, local-inverse window radius {k['window_radius']} stations")
+        k = child(KERNELS, spans, env_extra=env_base)
+        line = (f"  {spans:>3} spans, n = {k['n']}: banded solve LAPACK dpbtrs {k['dpbtrs_us']:.1f} us")
+        if k["sweeps_us"] is not None:
+            line += f", compiled sweeps {k['sweeps_us'] - k['copy_us']:.1f} us"
+        line += f"; stiffness product scipy CSR {k['spmv_us']:.1f} us"
+        if k["dia_us"] is not None:
+            line += f", compiled DIA {k['dia_us']:.1f} us"
+        line += f"; local-inverse window radius {k['window_radius']} stations"
+        print(line)
 
 
 if __name__ == "__main__":

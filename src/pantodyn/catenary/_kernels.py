@@ -11,10 +11,10 @@ work is done:
   sweeps written for half-bandwidth KD = 5 (4 DOFs per station, Hermite beams; a smaller
   band is zero-padded), the last five unknowns kept in registers and the rows pre-scaled by
   1 / U_jj, so that each row costs one fused multiply-add on the dependency chain;
-- the stiffness product K z runs in diagonal (DIA) form over the 11 diagonals of the band,
-  vectorised across rows;
-- the vector updates of the Newmark / generalised-alpha predictor and corrector are fused
-  into two passes;
+- the stiffness product K z runs in diagonal (DIA) form over the upper diagonals of the
+  symmetric band (each stored entry used for A_ij and A_ji), vectorised across rows;
+- the Newmark / generalised-alpha updates of u, v, a and the next step's history vector
+  z = u + c_v v + c_a a are fused into one pass;
 - on x86-64 the loop runs with subnormal numbers flushed to zero (MXCSR FTZ + DAZ, set on
   entry and restored on exit of each chunk). Every implicit solve leaves an exponentially
   decaying tail ahead of the pantograph that passes through the subnormal range
@@ -151,26 +151,43 @@ def factor_arrays(factor: np.ndarray):
 
 
 def band_diagonals(matrix) -> np.ndarray:
-    """DIA form D[m, i] = A[i, i + m - KD] (m = 0 .. 2 KD) of a sparse matrix with band <= KD."""
-    coo = matrix.tocsr().tocoo()
+    """Upper diagonals of a symmetric band matrix A (band <= KD), padded: D[m, KD + i] = A[i, i + m].
+
+    Shape (KD + 1, n + 2 KD), zero outside the matrix; :func:`band_matvec` uses each stored entry
+    for A[i, i + m] and A[i + m, i] (half the memory traffic of the full band).
+    """
+    csr = matrix.tocsr()
+    coo = csr.tocoo()
     off = coo.col - coo.row
     if coo.nnz and np.abs(off).max() > KD:
         raise ValueError(f"bandwidth {np.abs(off).max()} > {KD}")
-    D = np.zeros((NB, matrix.shape[0]))
-    D[KD + off, coo.row] = coo.data
+    asym = abs(csr - csr.T).max() if coo.nnz else 0.0
+    if asym > 1e-14 * (abs(coo.data).max() if coo.nnz else 0.0):
+        raise ValueError("matrix is not symmetric")
+    n = matrix.shape[0]
+    D = np.zeros((KD + 1, n + 2 * KD))
+    up = off >= 0
+    D[off[up], KD + coo.row[up]] = coo.data[up]
     return D
 
 
 # ----------------------------------------------------------------------- O(n) kernels
 @_jit
 def band_matvec(D, zp, out):
-    """out = A z with A in DIA form (:func:`band_diagonals`), zp = z padded by KD zeros each side."""
+    """out = A z, A symmetric in the form of :func:`band_diagonals`, zp = z padded by KD zeros each side."""
     n = out.size
     for i in range(n):
-        s = 0.0
-        for m in range(NB):
-            s += D[m, i] * zp[i + m]
+        s = D[0, KD + i] * zp[KD + i]
+        for m in range(1, KD + 1):
+            s += D[m, KD + i] * zp[KD + i + m] + D[m, KD + i - m] * zp[KD + i - m]
         out[i] = s
+
+
+@_jit_inner
+def _z_pass(u, v, a, z_v, z_a, zp):
+    """zp[KD:-KD] = z = u + z_v v + z_a a (the history vector of the linear trial)."""
+    for i in range(u.size):
+        zp[KD + i] = (u[i] + z_v * v[i]) + z_a * a[i]
 
 
 @_jit
@@ -507,10 +524,8 @@ def _active_set(on, el, N6c, y0_c, ystar_c, yd0, slack_guess, c_y, one_af, bdt2,
 def _linear_trial(step, k0, D, G, R, rd, f_const, has_fconst, loads, has_load, u, v, a, zp, r, an,
                   af, z_v, z_a, y_a, y_v, lam_prev, g_on, g_el, g_N6, any_slack_prev, slack_prev, mu_prev,
                   ic, im):
-    """an = a0 = S^-1 (f - K z) - y1 / mu (dynamics.py: the linear trial of the step)."""
+    """an = a0 = S^-1 (f - K z) - y1 / mu (dynamics.py: the linear trial of the step); zp holds z."""
     n = u.size
-    for i in range(n):
-        zp[KD + i] = (u[i] + z_v * v[i]) + z_a * a[i]
     band_matvec(D, zp, r)
     if has_fconst:
         for i in range(n):
@@ -630,8 +645,9 @@ def _fast_contact(on, el, N6c, y0_c, ystar_c, w_head, blocks, E, W, L, k_s, c_y,
 
 
 @_jit_inner
-def _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt):
-    """End of step: pantograph state Xp = Tm Xp + Ta ap, catenary Newmark updates (u, v, a <- an)."""
+def _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt, z_v, z_a, zp):
+    """End of step: pantograph state Xp = Tm Xp + Ta ap, catenary Newmark updates (u, v, a <- an)
+    and the next step's history vector z (fused in one pass)."""
     npn = a0p.size
     nX = Xp.size
     for q in range(npn):
@@ -653,9 +669,12 @@ def _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2
         ai = a[i]
         ani = an[i]
         vi = v[i]
-        u[i] = ((u[i] + dt * vi) + cu * ai) + bdt2 * ani
-        v[i] = (vi + vc * ai) + gdt * ani
+        ui = ((u[i] + dt * vi) + cu * ai) + bdt2 * ani
+        vi = (vi + vc * ai) + gdt * ani
+        u[i] = ui
+        v[i] = vi
         a[i] = ani
+        zp[KD + i] = (ui + z_v * vi) + z_a * ani
 
 
 @_jit_inner
@@ -744,6 +763,8 @@ def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
     mxcsr = _get_mxcsr()
     if flush:
         _set_mxcsr(mxcsr | FTZ_DAZ)
+    if k1 > k0:
+        _z_pass(u, v, a, z_v, z_a, zp)
     for step in range(k0, k1):
         _linear_trial(step, k0, D, G, R, rd, f_const, has_fconst, loads, has_load, u, v, a, zp, r, an,
                       af, z_v, z_a, y_a, y_v, lam_prev, g_on, g_el, g_N6, any_slack_prev, slack_prev, mu_prev,
@@ -777,7 +798,7 @@ def run_steps(k0, k1, cf, loads, has_load, f_const, has_fconst,
                 delta[t] = 0.0
             rng[0] = n
             rng[1] = 0
-        _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt)
+        _update(a0p, SpH, lam, one_af, Tm, Ta, Xp, ap, Xn, u, v, a, an, dt, cu, bdt2, vc, gdt, z_v, z_a, zp)
         any_slack_prev = _bookkeeping(step + 1, any_slack_prev, slack_now, mu_now, slack_prev, mu_prev,
                                       slack_events, max_comp, k_d, N_static, u, ic, im, lam, on, el, N6c, pos,
                                       lam_prev, g_on, g_el, g_N6, Xp, pan_start, pan_size, sup, rec_pos,

@@ -36,6 +36,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import time as _time
 from dataclasses import dataclass
 
 import numpy as np
@@ -210,10 +211,16 @@ class TimeIntegrator:
         self.backend = resolve_backend(backend)
         #: compiled backend only: flush subnormals to zero in the step loop (see _kernels)
         self.flush_subnormals = True
-        if self.backend == "numba" and self.solver.kd > 5:   # the compiled sweeps are written for kd <= 5
-            if backend == "numba":
-                raise ParameterError(f"backend = 'numba': half-bandwidth {self.solver.kd} > 5 is not compiled")
-            self.backend = "numpy"
+        if self.backend == "numba":   # the compiled kernels take a symmetric band of half-width <= 5
+            why = None
+            if self.solver.kd > 5:
+                why = f"half-bandwidth {self.solver.kd} > 5 is not compiled"
+            elif abs(self.Kneg - self.Kneg.T).max() > 1e-14 * abs(self.Kneg).max():
+                why = "the stiffness matrix is not symmetric"
+            if why is not None:
+                if backend == "numba":
+                    raise ParameterError(f"backend = 'numba': {why}")
+                self.backend = "numpy"
 
 
     # ------------------------------------------------------------------ helpers
@@ -364,8 +371,6 @@ class TimeIntegrator:
         any_slack_prev = bool(slack_prev.any())
 
         if self.backend == "numba":
-            import time as _time
-
             t_import = _time.perf_counter()
             from pantodyn.catenary import _kernels as kern
 
