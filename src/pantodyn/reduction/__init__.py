@@ -34,11 +34,17 @@ from pantodyn.reduction.extraction import (
     reduce_pantograph,
     stiffness_variation,
 )
-from pantodyn.reduction.modal import ModalBasis, ModalParticipation, modal_basis, modal_participation, rayleigh_damping_ratios
+from pantodyn.reduction.modal import (
+    ModalBasis,
+    ModalParticipation,
+    interpolate_contact_wire,
+    modal_basis,
+    modal_participation,
+    rayleigh_damping_ratios,
+)
 from pantodyn.reduction.nmode import (
     NModeResult,
     contact_wire_flexibility,
-    interpolate_contact_wire,
     moving_force_response,
     residual_flexibility,
     simulate_modes,

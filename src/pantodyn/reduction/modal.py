@@ -91,19 +91,8 @@ class ModalBasis:
         Hermite interpolation of the nodal w and theta of the element holding each point,
         the interpolation of the FE contact (:mod:`pantodyn.catenary.contact`); 0 off the line.
         """
-        x = np.atleast_1d(np.asarray(positions, dtype=float))
-        xs, ls = self.station_positions, self.element_lengths
-        out = np.zeros((x.size, self.n_modes))
-        on = (x >= xs[0]) & (x <= xs[-1])
-        if not on.any():
-            return out
-        e = np.clip(np.searchsorted(xs, x[on], side="right") - 1, 0, xs.size - 2)
-        N = shape_functions((x[on] - xs[e]) / ls[e], ls[e])
-        d = DOFS_PER_STATION * e
-        S = self.shapes
-        out[on] = (N[:, 0:1] * S[d + CW] + N[:, 1:2] * S[d + CT]
-                   + N[:, 2:3] * S[d + DOFS_PER_STATION + CW] + N[:, 3:4] * S[d + DOFS_PER_STATION + CT])
-        return out
+        return interpolate_contact_wire(self.station_positions, self.element_lengths, self.shapes,
+                                        np.atleast_1d(np.asarray(positions, dtype=float)))
 
     def modal_mass_and_stiffness(self, model) -> tuple[np.ndarray, np.ndarray]:
         """(phi_i^T M phi_i [kg m^2/kg], phi_i^T K phi_i [N/m m^2/kg]) recomputed from the FE matrices.
@@ -119,6 +108,41 @@ class ModalBasis:
         M, K = model.matrices(free_only=True)
         phi = self.shapes[model.mesh.free_dofs]
         return np.einsum("ij,ij->j", phi, M @ phi), np.einsum("ij,ij->j", phi, K @ phi)
+
+
+def interpolate_contact_wire(station_positions, element_lengths, values, positions) -> np.ndarray:
+    """Hermite interpolation of contact-wire nodal values along the line (0 off the line).
+
+    Parameters
+    ----------
+    station_positions : array, shape (n_stations,)
+        Mesh stations [m].
+    element_lengths : array, shape (n_stations - 1,)
+        Element lengths [m].
+    values : array, shape (n_dof,) or (n_dof, k)
+        Nodal values on all DOFs of the mesh (w [m], theta [rad] of the contact wire used).
+    positions : array, shape (n,)
+        Points along the line [m].
+
+    Returns
+    -------
+    array, shape (n,) or (n, k)
+        Interpolated contact-wire values at the points.
+    """
+    vals = np.asarray(values, dtype=float)
+    one = vals.ndim == 1
+    V = vals[:, None] if one else vals
+    x = np.atleast_1d(np.asarray(positions, dtype=float))
+    xs, ls = np.asarray(station_positions), np.asarray(element_lengths)
+    out = np.zeros((x.size, V.shape[1]))
+    on = (x >= xs[0]) & (x <= xs[-1])
+    if on.any():
+        e = np.clip(np.searchsorted(xs, x[on], side="right") - 1, 0, xs.size - 2)
+        N = shape_functions((x[on] - xs[e]) / ls[e], ls[e])
+        d = DOFS_PER_STATION * e
+        out[on] = (N[:, 0:1] * V[d + CW] + N[:, 1:2] * V[d + CT]
+                   + N[:, 2:3] * V[d + DOFS_PER_STATION + CW] + N[:, 3:4] * V[d + DOFS_PER_STATION + CT])
+    return out[:, 0] if one else out
 
 
 def rayleigh_damping_ratios(omega, rayleigh) -> np.ndarray:

@@ -42,7 +42,7 @@ from pantodyn.catenary.integrator import GeneralizedAlpha
 from pantodyn.catenary.mesh import CT, CW, DOFS_PER_STATION
 from pantodyn.errors import ParameterError
 from pantodyn.indicators import STANDARD_LOWPASS_HZ, ContactForceIndicators, contact_force_indicators
-from pantodyn.reduction.modal import ModalBasis
+from pantodyn.reduction.modal import ModalBasis, interpolate_contact_wire
 
 #: Step-loop backends (:func:`resolve_backend`).
 BACKENDS = ("auto", "numba", "numpy")
@@ -57,41 +57,6 @@ MAX_ACTIVE_SET_PASSES = 25
 #: Steps whose mode shapes at the contact point are evaluated in one vectorised block
 #: (memory: block x n_modes doubles).
 SHAPE_BLOCK = 1024
-
-
-def interpolate_contact_wire(station_positions, element_lengths, values, positions) -> np.ndarray:
-    """Hermite interpolation of contact-wire nodal values along the line (0 off the line).
-
-    Parameters
-    ----------
-    station_positions : array, shape (n_stations,)
-        Mesh stations [m].
-    element_lengths : array, shape (n_stations - 1,)
-        Element lengths [m].
-    values : array, shape (n_dof,) or (n_dof, k)
-        Nodal values on all DOFs of the mesh (w [m], theta [rad] of the contact wire used).
-    positions : array, shape (n,)
-        Points along the line [m].
-
-    Returns
-    -------
-    array, shape (n,) or (n, k)
-        Interpolated contact-wire values at the points.
-    """
-    vals = np.asarray(values, dtype=float)
-    one = vals.ndim == 1
-    V = vals[:, None] if one else vals
-    x = np.atleast_1d(np.asarray(positions, dtype=float))
-    xs, ls = np.asarray(station_positions), np.asarray(element_lengths)
-    out = np.zeros((x.size, V.shape[1]))
-    on = (x >= xs[0]) & (x <= xs[-1])
-    if on.any():
-        e = np.clip(np.searchsorted(xs, x[on], side="right") - 1, 0, xs.size - 2)
-        N = shape_functions((x[on] - xs[e]) / ls[e], ls[e])
-        d = DOFS_PER_STATION * e
-        out[on] = (N[:, 0:1] * V[d + CW] + N[:, 1:2] * V[d + CT]
-                   + N[:, 2:3] * V[d + DOFS_PER_STATION + CW] + N[:, 3:4] * V[d + DOFS_PER_STATION + CT])
-    return out[:, 0] if one else out
 
 
 @dataclass(frozen=True)

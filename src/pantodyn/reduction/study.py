@@ -198,7 +198,8 @@ class ReductionStudy:
 
         Keys: ``rows`` (the Eq. 9 table of the N-mode model when ``--modes`` is given, else of
         the primary two-coordinate variant), ``rom_parameters`` (the extracted ROMParameters
-        of the primary variant), ``speedup`` (FE wall time over that model's), ``modes``
+        of the primary variant), ``speedup`` (FE wall time over that model's run; the one-off modal
+        analysis and static load tests are under ``timing``), ``modes``
         (catenary modes of that model: N, or 1 for the two-coordinate model); then details:
         ``model``, ``applicable``, ``verdict``, ``two_coordinate`` (both variants), ``n_mode``,
         ``convergence``, ``fe``, ``timing``.
