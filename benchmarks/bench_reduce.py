@@ -57,6 +57,18 @@ def case(name: str, kmh: float, repeat: int, convergence: bool) -> None:
               f"vs eigsh {basis_f:.6f} rad/s (rel. diff {abs(w / basis_f - 1):.1e})")
     print(f"  Eq. 11 with the modal mass and the static k_eq: {rm.to_dict()['eq11_frequency_with_modal_mass_rad_s']:.3f} rad/s")
     print(f"FE run: {fe_wall:.3f} s (best of {repeat}; {fe.n_dof} DOFs, {fe.simulated_time:.2f} s simulated)")
+    import os
+
+    previous = os.environ.get("PANTODYN_FE_BACKEND")
+    os.environ["PANTODYN_FE_BACKEND"] = "numpy"
+    try:
+        _, fe_numpy = best_of(lambda: simulate(model, pr.pantograph, v, contact=pr.contact, lowpass_hz=pr.lowpass_hz), 1)
+    finally:
+        if previous is None:
+            os.environ.pop("PANTODYN_FE_BACKEND")
+        else:
+            os.environ["PANTODYN_FE_BACKEND"] = previous
+    print(f"FE run with the numpy step loop (no numba): {fe_numpy:.3f} s")
     for var, r in study.reduced_models.items():
         res, wall = best_of(lambda: rom_simulate(r.parameters, r.scenario), repeat)
         print(f"two-coordinate ({var}): {1e3 * wall:.1f} ms, {len(res.separation_times)} contact losses located; "

@@ -78,6 +78,8 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
         print_table(f"Two-coordinate model ({v}): m_c {p.m_c:.1f} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
                     f"m_p {p.m_p:.2f} kg, k_p {p.k_p:.1f} N/m; speed-up over FE {study.rom_speedup(v):.1f}x",
                     columns, _rows(err))
+        for note in err.notes.values():
+            click.echo(f"note: natural frequency {note}")
         click.echo(err.verdict())
     if study.nmode is not None:
         click.echo("")
