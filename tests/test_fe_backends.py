@@ -88,6 +88,10 @@ def test_backends_agree_close_pantographs_and_external_loads(model):
     h_nb = _run(model, "numba", pans[:1], 200 / 3.6, 800, external_load=load)
     h_np = _run(model, "numpy", pans[:1], 200 / 3.6, 800, external_load=load)
     _assert_agree(h_nb, h_np)
+    # one, two pantographs, with and without loads: a single compiled signature (no recompilation)
+    from pantodyn.catenary import _kernels
+
+    assert len(_kernels.run_steps.signatures) == 1
 
 
 def test_progress_calls_and_fp_state(model):

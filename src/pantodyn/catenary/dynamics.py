@@ -390,12 +390,19 @@ class TimeIntegrator:
                         rng=np.array([n, 0], dtype=np.int64), save=np.empty((n_p, self.local.length + 4)))
             chunk = max(int(progress_every), 1)
             no_load = np.zeros((0, n_st))
+            # C-contiguous float64 / int64 everywhere: one compiled signature for every case
+            # (SpH = Sp_inv[:, heads] is F-ordered for two pantographs)
+            c = np.ascontiguousarray
+            Gp, g0p, SpH, Tm, Ta, Hm = (c(m_, dtype=float) for m_ in (Gp, g0p, SpH, Tm, Ta, Hm))
+            w_head, Sp_c, x0_c, ystar_base = (c(m_, dtype=float) for m_ in (w_head, Sp_inv, x0, ystar_base))
+            heads_c = c(heads, dtype=np.int64)
+            blocks_c = c(blocks, dtype=float)
 
             def call(k0, k1, loads):
                 kern.run_steps(k0, k1, cf, loads, load_fn is not None, fa["f_const"], f_const is not None,
                                fa["G"], fa["R"], fa["rd"], fa["D"], fa["x"], fa["l"], fa["mask"], fa["us"],
-                               x0, ystar_base, Gp, g0p, SpH, Tm, Ta, Hm, np.asarray(heads, dtype=np.int64),
-                               w_head, Sp_inv, pan_start, pan_size, blocks, fa["Z2"], fa["E"], fa["Dz"],
+                               x0_c, ystar_base, Gp, g0p, SpH, Tm, Ta, Hm, heads_c,
+                               w_head, Sp_c, pan_start, pan_size, blocks_c, fa["Z2"], fa["E"], fa["Dz"],
                                fa["dstart"], fa["wdd"], fa["ic"], fa["im"], k_d, ystar_d, self.N_static, W,
                                self.local.length, fa["sup"], state["u"], state["v"], state["a"], state["Xp"],
                                state["lam_prev"], state["g_on"], state["g_el"], state["g_N6"],
