@@ -137,3 +137,6 @@ def test_demo_runs_and_writes_its_files(capsys, tmp_path):
     assert {"rom_paper_baseline.nc", "rom_paper_baseline.png", "demo.json",
             "fe_en50318-2002_250kmh.nc", "fe_en50318-2002_250kmh.png"} <= written
     assert "EN 50318 indicators" in out
+    assert "Reduction error (paper Eq. 9)" in out
+    assert (tmp_path / "demo" / "reduce" / "reduce.json").exists()
+    assert {"table2.nc", "table2.json"} <= written

@@ -71,3 +71,12 @@ def demo(out):
     write_figure(fe_result.plot(), fe_png)
     write_json(fe_result.to_dict(), fe_js)
     click.echo(f"\nwritten to {out_dir}/: {fe_nc.name}, {fe_png.name}, {fe_js.name}")
+
+    click.echo("\n== 5. Modal reduction of the FE model to the two-coordinate model: reduction error (Eq. 9), "
+               "EN 50318 at 250 km/h (pantodyn reduce --preset en50318-2002 --speed 250) ==")
+    from pantodyn.reduction import run_reduction
+
+    study = run_reduction("en50318-2002", 250.0)
+    click.echo(study.summary())
+    paths = study.write(out_dir / "reduce")
+    click.echo(f"\nwritten to {out_dir / 'reduce'}/: " + ", ".join(Path(p).name for p in paths or []))
