@@ -125,8 +125,8 @@ def main() -> None:
         else:
             f = c["first"]
             print(f"JIT compilation (empty numba cache, first run of a process, {c['spans']} spans): "
-                  f"run_preset {f['wall_s']:.2f} s wall, of which numba import + compilation {f['kernel_load_s']:.2f} s; "
-                  f"the kernels are then cached on disk")
+                  f"run_preset {f['wall_s']:.2f} s wall, of which numba import + compilation "
+                  f"{f['kernel_load_s']:.2f} s; the kernels are then cached on disk")
     print(f"\nmedian [min - max] of {args.repeat} processes; 'first': first run of a new process (one-off imports,"
           " kernel load from the disk cache), 'warm': second run in the same process")
     head = (f"{'backend':>7} {'spans':>5} {'n_dof':>6} {'steps':>6} {'RTF warm':>21} {'RTF first':>21} "
@@ -141,15 +141,18 @@ def main() -> None:
             r0 = runs[0]
             us = statistics.median(r["warm"]["us_per_step"] for r in runs)
             rows[(backend, spans)] = runs
-            print(f"{backend:>7} {spans:>5} {r0['n_dof']:>6} {r0['steps']:>6} {stats(r['warm']['rtf'] for r in runs):>21} "
-                  f"{stats(r['first']['rtf'] for r in runs):>21} "
+            load = statistics.median(r["first"]["kernel_load_s"] for r in runs)
+            print(f"{backend:>7} {spans:>5} {r0['n_dof']:>6} {r0['steps']:>6} "
+                  f"{stats(r['warm']['rtf'] for r in runs):>21} {stats(r['first']['rtf'] for r in runs):>21} "
                   f"{statistics.median(r['warm']['wall_s'] for r in runs):>13.2f} {us:>8.1f} "
-                  f"{1e3 * us / r0['n_dof']:>11.2f} {statistics.median(r['first']['kernel_load_s'] for r in runs):>8.2f} "
+                  f"{1e3 * us / r0['n_dof']:>11.2f} {load:>8.2f} "
                   f"{max(r['peak_rss_mb'] for r in runs):>8.0f}", flush=True)
     if "numba" in args.backends and "numpy" in args.backends:
+        def us_step(backend, spans):
+            return statistics.median(r["warm"]["us_per_step"] for r in rows[(backend, spans)])
+
         print("\nspeed-up of the integration loop (numpy us/step / numba us/step, warm medians):",
-              ", ".join(f"{s} spans {statistics.median(r['warm']['us_per_step'] for r in rows[('numpy', s)]) / statistics.median(r['warm']['us_per_step'] for r in rows[('numba', s)]):.1f}x"
-                        for s in args.spans))
+              ", ".join(f"{s} spans {us_step('numpy', s) / us_step('numba', s):.1f}x" for s in args.spans))
     print("\nper-step O(n) kernels timed alone (best of 7 x 300 calls):")
     for spans in args.spans:
         k = child(KERNELS, spans, env_extra=env_base)

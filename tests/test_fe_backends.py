@@ -133,6 +133,21 @@ def test_backend_selection(monkeypatch):
         resolve_backend("numba")
 
 
+def test_kernel_failure_falls_back_to_numpy(model, monkeypatch):
+    from pantodyn.catenary import _kernels
+
+    def broken(*args):
+        raise RuntimeError("cannot cache function: no locator available")
+
+    monkeypatch.setattr(_kernels, "run_steps", broken)
+    ti = TimeIntegrator(model, [PantographOnLine(PANTO, 0.0)], 60.0, 5e4, 1e-3, backend="numba")
+    with pytest.warns(RuntimeWarning, match="running the numpy loop"):
+        h = ti.run(300)
+    assert h.backend == "numpy"
+    h_np = _run(model, "numpy", [PantographOnLine(PANTO, 0.0)], 60.0, 300)
+    np.testing.assert_array_equal(h.contact_force, h_np.contact_force)
+
+
 def test_simulate_reports_backend(monkeypatch):
     params = CatenaryParameters(n_spans=2)
     for name in ("numpy", "numba"):

@@ -37,6 +37,7 @@ import importlib.util
 import math
 import os
 import time as _time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -371,70 +372,75 @@ class TimeIntegrator:
         any_slack_prev = bool(slack_prev.any())
 
         if self.backend == "numba":
-            t_import = _time.perf_counter()
-            from pantodyn.catenary import _kernels as kern
+            try:
+                t_import = _time.perf_counter()
+                from pantodyn.catenary import _kernels as kern
 
-            fa = self._compiled_arrays(kern)
-            n_st = model.mesh.n_stations
-            cf = np.array([dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed])
-            g_on = np.array([g is not None for g in geom_prev])
-            g_el = np.array([0 if g is None else g[0] for g in geom_prev], dtype=np.int64)
-            g_N6 = np.array([np.zeros(6) if g is None else g[1] for g in geom_prev], dtype=float).reshape(n_p, 6)
-            pan_start = np.array([sl.start for sl in pan_slices], dtype=np.int64)
-            pan_size = np.array([sl.stop - sl.start for sl in pan_slices], dtype=np.int64)
-            ist = np.array([1 if any_slack_prev else 0, 0, 0], dtype=np.int64)
-            state = dict(u=u, v=v, a=a, Xp=Xp, lam_prev=lam_prev, g_on=g_on, g_el=g_el, g_N6=g_N6,
-                         elements=np.array(elements, dtype=np.int64), slack_prev=slack_prev.copy(),
-                         mu_prev=mu_prev, ist=ist)
-            work = dict(zp=np.zeros(n + 2 * kern.KD), r=np.empty(n), an=np.empty(n), delta=np.zeros(n),
-                        rng=np.array([n, 0], dtype=np.int64), save=np.empty((n_p, self.local.length + 4)))
-            chunk = max(int(progress_every), 1)
-            no_load = np.zeros((0, n_st))
-            # C-contiguous float64 / int64 everywhere: one compiled signature for every case
-            # (SpH = Sp_inv[:, heads] is F-ordered for two pantographs)
-            c = np.ascontiguousarray
-            Gp, g0p, SpH, Tm, Ta, Hm = (c(m_, dtype=float) for m_ in (Gp, g0p, SpH, Tm, Ta, Hm))
-            w_head, Sp_c, x0_c, ystar_base = (c(m_, dtype=float) for m_ in (w_head, Sp_inv, x0, ystar_base))
-            heads_c = c(heads, dtype=np.int64)
-            blocks_c = c(blocks, dtype=float)
+                fa = self._compiled_arrays(kern)
+                n_st = model.mesh.n_stations
+                cf = np.array([dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed])
+                g_on = np.array([g is not None for g in geom_prev])
+                g_el = np.array([0 if g is None else g[0] for g in geom_prev], dtype=np.int64)
+                g_N6 = np.array([np.zeros(6) if g is None else g[1] for g in geom_prev], dtype=float).reshape(n_p, 6)
+                pan_start = np.array([sl.start for sl in pan_slices], dtype=np.int64)
+                pan_size = np.array([sl.stop - sl.start for sl in pan_slices], dtype=np.int64)
+                ist = np.array([1 if any_slack_prev else 0, 0, 0], dtype=np.int64)
+                state = dict(u=u, v=v, a=a, Xp=Xp, lam_prev=lam_prev, g_on=g_on, g_el=g_el, g_N6=g_N6,
+                             elements=np.array(elements, dtype=np.int64), slack_prev=slack_prev.copy(),
+                             mu_prev=mu_prev, ist=ist)
+                work = dict(zp=np.zeros(n + 2 * kern.KD), r=np.empty(n), an=np.empty(n), delta=np.zeros(n),
+                            rng=np.array([n, 0], dtype=np.int64), save=np.empty((n_p, self.local.length + 4)))
+                chunk = max(int(progress_every), 1)
+                no_load = np.zeros((0, n_st))
+                # C-contiguous float64 / int64 everywhere: one compiled signature for every case
+                # (SpH = Sp_inv[:, heads] is F-ordered for two pantographs)
+                c = np.ascontiguousarray
+                Gp, g0p, SpH, Tm, Ta, Hm = (c(m_, dtype=float) for m_ in (Gp, g0p, SpH, Tm, Ta, Hm))
+                w_head, Sp_c, x0_c, ystar_base = (c(m_, dtype=float) for m_ in (w_head, Sp_inv, x0, ystar_base))
+                heads_c = c(heads, dtype=np.int64)
+                blocks_c = c(blocks, dtype=float)
 
-            def call(k0, k1, loads):
-                kern.run_steps(k0, k1, cf, loads, load_fn is not None, fa["f_const"], f_const is not None,
-                               fa["G"], fa["R"], fa["rd"], fa["D"], fa["x"], fa["l"], fa["mask"], fa["us"],
-                               x0_c, ystar_base, Gp, g0p, SpH, Tm, Ta, Hm, heads_c,
-                               w_head, Sp_c, pan_start, pan_size, blocks_c, fa["Z2"], fa["E"], fa["Dz"],
-                               fa["dstart"], fa["wdd"], fa["ic"], fa["im"], k_d, ystar_d, self.N_static, W,
-                               self.local.length, fa["sup"], state["u"], state["v"], state["a"], state["Xp"],
-                               state["lam_prev"], state["g_on"], state["g_el"], state["g_N6"],
-                               state["elements"], state["slack_prev"], state["mu_prev"], ist, slack_events,
-                               max_comp, rec_pos, rec_force, rec_pan, rec_sup, rec_slack, work["zp"],
-                               work["r"], work["an"], work["delta"], work["rng"], work["save"],
-                               self.flush_subnormals)
+                def call(k0, k1, loads):
+                    kern.run_steps(k0, k1, cf, loads, load_fn is not None, fa["f_const"], f_const is not None,
+                                   fa["G"], fa["R"], fa["rd"], fa["D"], fa["x"], fa["l"], fa["mask"], fa["us"],
+                                   x0_c, ystar_base, Gp, g0p, SpH, Tm, Ta, Hm, heads_c,
+                                   w_head, Sp_c, pan_start, pan_size, blocks_c, fa["Z2"], fa["E"], fa["Dz"],
+                                   fa["dstart"], fa["wdd"], fa["ic"], fa["im"], k_d, ystar_d, self.N_static, W,
+                                   self.local.length, fa["sup"], state["u"], state["v"], state["a"], state["Xp"],
+                                   state["lam_prev"], state["g_on"], state["g_el"], state["g_N6"],
+                                   state["elements"], state["slack_prev"], state["mu_prev"], ist, slack_events,
+                                   max_comp, rec_pos, rec_force, rec_pan, rec_sup, rec_slack, work["zp"],
+                                   work["r"], work["an"], work["delta"], work["rng"], work["save"],
+                                   self.flush_subnormals)
 
-            call(0, 0, no_load)   # zero steps: loads the cached kernels (or compiles them) and is timed
-            compile_s = _time.perf_counter() - t_import
-            k0 = 0
-            while k0 < n_steps:
-                k1 = min((k0 // chunk + 1) * chunk, n_steps)
-                if load_fn is None:
-                    loads = no_load
-                else:
-                    loads = np.empty((k1 - k0, n_st))
-                    for k in range(k0, k1):
-                        loads[k - k0] = load_fn(k)
-                call(k0, k1, loads)
-                k0 = k1
-                if progress is not None and k1 % progress_every == 0:
-                    progress(k1, n_steps)
-            if progress is not None:
-                progress(n_steps, n_steps)
-            return RawHistory(
-                time=dt * np.arange(n_t), position=rec_pos, contact_force=rec_force,
-                pantograph_displacement=rec_pan, support_uplift=rec_sup, slack_droppers=rec_slack,
-                dropper_slack_events=self._expand(slack_events), max_dropper_compression=self._expand(max_comp),
-                unconverged_steps=int(ist[1]), general_steps=int(ist[2]), window_radius=W, backend="numba",
-                compile_seconds=compile_s, final_displacement=state["u"].copy(),
-            )
+                call(0, 0, no_load)   # zero steps: loads the cached kernels (or compiles them) and is timed
+            except Exception as exc:   # no usable compiled kernels here: run the numpy loop
+                warnings.warn(f"pantodyn: compiled FE step loop unavailable ({type(exc).__name__}: {exc}); "
+                              "running the numpy loop", RuntimeWarning, stacklevel=2)
+            else:
+                compile_s = _time.perf_counter() - t_import
+                k0 = 0
+                while k0 < n_steps:
+                    k1 = min((k0 // chunk + 1) * chunk, n_steps)
+                    if load_fn is None:
+                        loads = no_load
+                    else:
+                        loads = np.empty((k1 - k0, n_st))
+                        for k in range(k0, k1):
+                            loads[k - k0] = load_fn(k)
+                    call(k0, k1, loads)
+                    k0 = k1
+                    if progress is not None and k1 % progress_every == 0:
+                        progress(k1, n_steps)
+                if progress is not None:
+                    progress(n_steps, n_steps)
+                return RawHistory(
+                    time=dt * np.arange(n_t), position=rec_pos, contact_force=rec_force,
+                    pantograph_displacement=rec_pan, support_uplift=rec_sup, slack_droppers=rec_slack,
+                    dropper_slack_events=self._expand(slack_events), max_dropper_compression=self._expand(max_comp),
+                    unconverged_steps=int(ist[1]), general_steps=int(ist[2]), window_radius=W, backend="numba",
+                    compile_seconds=compile_s, final_displacement=state["u"].copy(),
+                )
 
         for step in range(n_steps):
             # ---- linear trial a0 = S^-1 (f - K z) - y1 / mu
