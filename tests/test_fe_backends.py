@@ -146,6 +146,12 @@ def test_kernel_failure_falls_back_to_numpy(model, monkeypatch):
     assert h.backend == "numpy"
     h_np = _run(model, "numpy", [PantographOnLine(PANTO, 0.0)], 60.0, 300)
     np.testing.assert_array_equal(h.contact_force, h_np.contact_force)
+    # numba found but not importable (e.g. built for another numpy): never run the kernels as Python
+    monkeypatch.setattr(_kernels, "AVAILABLE", False)
+    monkeypatch.setattr(_kernels, "IMPORT_ERROR", "Numba needs NumPy 2.3 or less")
+    with pytest.warns(RuntimeWarning, match="NumPy 2.3"):
+        h = ti.run(300)
+    assert h.backend == "numpy"
 
 
 def test_simulate_reports_backend(monkeypatch):

@@ -40,10 +40,12 @@ import numpy as np
 
 try:  # optional dependency
     import numba as _numba
-except ImportError:  # pragma: no cover - exercised where numba is not installed
+    IMPORT_ERROR = ""
+except ImportError as _exc:  # pragma: no cover - numba missing or unusable (e.g. too new a numpy)
     _numba = None
+    IMPORT_ERROR = str(_exc)
 
-#: True when numba is importable (the compiled backend can run).
+#: True when numba imported (the compiled backend can run); else :data:`IMPORT_ERROR` says why.
 AVAILABLE = _numba is not None
 
 #: Half-bandwidth the compiled sweeps are written for; smaller bands are zero-padded.

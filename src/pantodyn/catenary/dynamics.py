@@ -376,6 +376,8 @@ class TimeIntegrator:
                 t_import = _time.perf_counter()
                 from pantodyn.catenary import _kernels as kern
 
+                if not kern.AVAILABLE:   # found but not importable: never run the kernels as Python
+                    raise ImportError(kern.IMPORT_ERROR)
                 fa = self._compiled_arrays(kern)
                 n_st = model.mesh.n_stations
                 cf = np.array([dt, af, one_af, c_y, bdt2, cu, vc, gdt, z_v, z_a, y_a, y_v, k_s, speed])
