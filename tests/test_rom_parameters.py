@@ -69,3 +69,18 @@ def test_scenario_consistency_checks():
         Scenario(contact_law="sticky")
     with pytest.raises(ParameterError, match="analysis_start"):
         Scenario(duration=1.0, analysis_start=2.0)
+
+
+def test_static_load_test_gives_k_eq_of_eq_10(baseline):
+    from pantodyn.rom.modal import static_load_test
+
+    params, _ = baseline
+    for loss in (0, 10, 20, 30):
+        for p in (params.with_stiffness_loss(loss), params.with_stiffness_loss(loss).replace(k_p=500.0)):
+            test = static_load_test(p, force=100.0)
+            # a linear static solve: k_eq = F / delta equals k_c to round-off, with or
+            # without a pantograph spring (the head is lifted clear of the wire)
+            assert test.equivalent_stiffness_N_per_m == pytest.approx(p.k_c, rel=1e-12)
+            assert test.natural_frequency_rad_s == pytest.approx((p.k_c / p.m_c) ** 0.5, rel=1e-12)
+    with pytest.raises(ParameterError, match="force"):
+        static_load_test(params, force=0.0)

@@ -11,7 +11,7 @@ from pantodyn.rom.frequency import (
     transfer_height_to_force,
     transfer_wind_to_force,
 )
-from pantodyn.rom.modal import CoupledModes, coupled_modes, uncoupled_natural_frequency
+from pantodyn.rom.modal import CoupledModes, StaticLoadTest, coupled_modes, static_load_test, uncoupled_natural_frequency
 from pantodyn.rom.parameters import ROMParameters, Scenario
 from pantodyn.rom.simulation import ROMResult, simulate
 
@@ -23,6 +23,8 @@ __all__ = [
     "uncoupled_natural_frequency",
     "coupled_modes",
     "CoupledModes",
+    "static_load_test",
+    "StaticLoadTest",
     "transfer_wind_to_force",
     "transfer_height_to_force",
     "contact_force_sd_from_psd",

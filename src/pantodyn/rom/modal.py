@@ -77,3 +77,54 @@ def coupled_modes(params: ROMParameters, k_c: float | None = None) -> CoupledMod
         damped_frequencies_rad_s=np.asarray(wd)[order],
         damping_ratios=np.asarray(zeta)[order],
     )
+
+
+@dataclass(frozen=True)
+class StaticLoadTest:
+    """Result of a static load test on the contact-wire coordinate (paper Eq. 10).
+
+    Attributes
+    ----------
+    force_N : float
+        Applied static force on the contact wire [N].
+    deflection_m : float
+        Static deflection of the contact-wire coordinate [m].
+    equivalent_stiffness_N_per_m : float
+        k_eq = F / delta [N/m].
+    natural_frequency_rad_s : float
+        omega_n = sqrt(k_eq / m_c), paper Eq. (11) [rad/s].
+    """
+
+    force_N: float
+    deflection_m: float
+    equivalent_stiffness_N_per_m: float
+    natural_frequency_rad_s: float
+
+
+def static_load_test(params: ROMParameters, force: float = 100.0) -> StaticLoadTest:
+    """k_eq = F / delta of the contact-wire coordinate by a static load test (Eqs. 10-11).
+
+    The force is applied as a static generalised load on x_c with the pantograph removed
+    (free branch of Eqs. 4-6) and the deflection is solved from the model's own static
+    equations, the same route :func:`pantodyn.studies.stiffness.static_stiffness_profile`
+    takes on the finite-element line.
+
+    Parameters
+    ----------
+    params : ROMParameters
+        Structural parameters (a degraded k_c gives the degraded k_eq).
+    force : float
+        Test force [N], non-zero.
+    """
+    from pantodyn.degradation import equivalent_stiffness
+    from pantodyn.errors import ParameterError
+    from pantodyn.rom.model import static_equilibrium
+
+    if not (np.isfinite(force) and force != 0):
+        raise ParameterError(f"force = {force!r}: must be finite and non-zero [N]")
+    unloaded = params.replace(F_up=0.0)
+    # the wire raised 1 m above the head (y0 = +1 m) keeps the bodies apart: wire alone
+    z, in_contact = static_equilibrium(unloaded, params.k_c, np.array([force, 0.0, 1.0, 0.0]))
+    assert not in_contact
+    k_eq = float(equivalent_stiffness(force, z[0]))
+    return StaticLoadTest(force, float(z[0]), k_eq, float(np.sqrt(k_eq / params.m_c)))
