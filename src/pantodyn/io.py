@@ -37,9 +37,16 @@ def write_netcdf(dataset, path: str | os.PathLike) -> Path:
     return write_atomic(path, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
 
 
-def write_figure(figure, path: str | os.PathLike, dpi: int = 120) -> Path:
-    """Save a matplotlib ``figure`` as PNG at ``path`` with ``dpi`` dots per inch, atomically."""
-    return write_atomic(path, lambda tmp: figure.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight"))
+def write_figure(figure, path: str | os.PathLike, dpi: int = 120, close: bool = True) -> Path:
+    """Save a matplotlib ``figure`` as PNG at ``path`` with ``dpi`` dots per inch, atomically;
+    with ``close`` (default) the figure is closed afterwards, even if writing fails."""
+    try:
+        return write_atomic(path, lambda tmp: figure.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight"))
+    finally:
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(figure)
 
 
 def write_json(data, path: str | os.PathLike) -> Path:

@@ -93,12 +93,8 @@ def wind(duration, time_step, seed, as_json, out, **options):
     if out_dir is not None:
         from pantodyn.io import write_figure, write_json
 
-        import matplotlib.pyplot as plt
-
         result.to_netcdf(out_dir / "wind.nc")
-        fig = result.plot()
-        write_figure(fig, out_dir / "wind_psd.png")
-        plt.close(fig)
+        write_figure(result.plot(), out_dir / "wind_psd.png")
         write_json(data, out_dir / "wind.json")
     if as_json:
         echo_json(data)

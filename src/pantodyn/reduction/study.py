@@ -276,17 +276,11 @@ class ReductionStudy:
         """
         from pathlib import Path
 
-        import matplotlib.pyplot as plt
-
         from pantodyn.io import write_figure, write_json, write_netcdf
 
         out = Path(directory)
         written = [write_json(_jsonable(self.to_dict()), out / "reduce.json"), write_netcdf(self.to_xarray(), out / "reduce.nc")]
-        fig = self.plot()
-        try:
-            written.append(write_figure(fig, out / "reduce.png"))
-        finally:
-            plt.close(fig)
+        written.append(write_figure(self.plot(), out / "reduce.png"))
         for v, rm in self.reduced_models.items():
             written.append(rm.write_config(out / f"rom_{v}.toml"))
         return written

@@ -155,14 +155,8 @@ class ROMResult:
         return fig
 
     def save_plot(self, path) -> None:
-        """Write :meth:`plot` to a PNG file, atomically."""
-        import matplotlib.pyplot as plt
-
-        fig = self.plot()
-        try:
-            write_figure(fig, path)
-        finally:
-            plt.close(fig)
+        """Write :meth:`plot` to a PNG file at ``path``, atomically."""
+        write_figure(self.plot(), path)
 
 
 def _time_grid(scenario: Scenario) -> tuple[np.ndarray, float, int]:

@@ -405,15 +405,9 @@ class Table2Result:
 
     def save_plot(self, path) -> None:
         """Write :meth:`plot` to PNG atomically."""
-        import matplotlib.pyplot as plt
-
         from pantodyn.io import write_figure
 
-        fig = self.plot()
-        try:
-            write_figure(fig, path)
-        finally:
-            plt.close(fig)
+        write_figure(self.plot(), path)
 
 
 def _calibrate(params, scenario, coupling, target_sd, seed):

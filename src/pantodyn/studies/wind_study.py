@@ -274,15 +274,9 @@ class WindStudyResult:
 
     def save_plot(self, path) -> None:
         """Write :meth:`plot` to PNG atomically."""
-        import matplotlib.pyplot as plt
-
         from pantodyn.io import write_figure
 
-        fig = self.plot()
-        try:
-            write_figure(fig, path)
-        finally:
-            plt.close(fig)
+        write_figure(self.plot(), path)
 
 
 def wind_study(params, scenario, wind=None, *, seed: int | None = None, turbulence_scale: float = 1.0,
