@@ -268,3 +268,24 @@ def test_unilateral_switching_instants_match_an_independent_event_solve(baseline
     # carries ~1e-11 relative error in the state, i.e. ~1e-9 s in the instants
     assert np.max(np.abs(np.array(result.separation_times) - separations)) < 1e-8
     assert np.max(np.abs(np.array(result.recontact_times) - recontacts)) < 1e-8
+
+
+def test_compiled_and_numpy_recursions_agree(baseline, monkeypatch):
+    """The optional numba recursion and the vectorised block recursion give the same record."""
+    import pantodyn.rom.time_domain as td
+
+    if td._compiled_recursion() is None:
+        pytest.skip("numba not installed: only the numpy recursion exists")
+    params, scenario = baseline
+    sc = scenario.replace(duration=20.0, analysis_start=0.0)
+    fast = simulate(params, sc).contact_force
+    fast_uni = simulate(params, sc.replace(contact_law="unilateral", stiffness_variation=0.0), wind_force=strong_wind)
+    monkeypatch.setattr(td, "_compiled_recursion", lambda: None)
+    slow = simulate(params, sc).contact_force
+    slow_uni = simulate(params, sc.replace(contact_law="unilateral", stiffness_variation=0.0), wind_force=strong_wind)
+    # same recursion, different summation order (block products vs step by step): round-off
+    # of 1e5 exact steps, ~1e-12 of the 70 N force
+    assert np.max(np.abs(fast - slow)) < 1e-9
+    # with contact loss: same switching instants to round-off over the first separations
+    # (a long bouncing sequence amplifies round-off, so compare the first ten)
+    assert np.allclose(fast_uni.separation_times[:10], slow_uni.separation_times[:10], rtol=0, atol=1e-9)

@@ -23,7 +23,10 @@ resolved (the switching function is monitored at the output instants).
 
 from __future__ import annotations
 
+import functools
+import importlib.util
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,6 +74,19 @@ def magnus_transition(A1, A2, B, dt):
     return Phi, Gamma
 
 
+@functools.cache
+def _compiled_recursion():
+    """The numba kernel of the recursion, or None (numba absent, or
+    ``PANTODYN_ROM_BACKEND=numpy``): then the vectorised block recursion below runs."""
+    if os.environ.get("PANTODYN_ROM_BACKEND", "auto") == "numpy" or importlib.util.find_spec("numba") is None:
+        return None
+    try:
+        from pantodyn.rom._kernels import recurse
+    except Exception:  # a broken numba install: fall back, the numpy path is exact too
+        return None
+    return recurse
+
+
 def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int = 0) -> np.ndarray:
     """States of the recursion z_{k+1} = Phi_{(phase0 + k) mod M} z_k + g_k.
 
@@ -92,6 +108,10 @@ def propagate_linear(Phi: np.ndarray, g: np.ndarray, z0: np.ndarray, phase0: int
     """
     M, n = Phi.shape[0], Phi.shape[1]
     W = g.shape[0]
+    kernel = _compiled_recursion()
+    if kernel is not None:
+        return kernel(np.ascontiguousarray(Phi, dtype=float), np.ascontiguousarray(g, dtype=float),
+                      np.ascontiguousarray(z0, dtype=float), int(phase0 % M))
     Phi = np.roll(Phi, -(phase0 % M), axis=0)
     block = M * math.ceil(math.sqrt(max(W, 1)) / M)
     if block >= W:
@@ -196,14 +216,12 @@ def solve_piecewise(
     """
     N = time.size
     dt = time[1] - time[0]
+    if free is None:
+        return PiecewiseSolution(z=propagate_linear(contact.Phi, contact.g, z0), in_contact=np.ones(N, dtype=bool))
     z = np.empty((N, N_STATES))
     z[0] = z0
     state = np.zeros(N, dtype=bool)
     sol = PiecewiseSolution(z=z, in_contact=state)
-    if free is None:
-        z[:] = propagate_linear(contact.Phi, contact.g, z0)
-        state[:] = True
-        return sol
 
     branches = {True: contact, False: free}
 
