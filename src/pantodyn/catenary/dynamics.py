@@ -34,14 +34,12 @@ both do the same operations and agree to rounding. ``backend`` (or the environme
 from __future__ import annotations
 
 import importlib.util
-import math
 import os
 import time as _time
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.linalg import blas, lapack
 
 from pantodyn.catenary.assembly import constrain
