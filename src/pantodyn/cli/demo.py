@@ -16,7 +16,7 @@ PAPER_TABLE2_OMEGA = {0: 28.28, 10: 26.83, 20: 25.30, 30: 23.66}
 @click.option("--out", "out", default="pantodyn-demo", show_default=True, type=click.Path(file_okay=False),
               help="Folder for the demo's NetCDF, PNG and JSON files.")
 def demo(out):
-    """Paper-baseline ROM run, the Table 2 natural-frequency column and the Table 2 study."""
+    """ROM run, Table 2 study, FE model vs EN 50318 and the reduction error (embedded defaults)."""
     from pantodyn.cli.rom import indicator_rows
     from pantodyn.io import write_json
     from pantodyn.rom import simulate, uncoupled_natural_frequency
