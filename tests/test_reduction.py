@@ -12,6 +12,8 @@ from pantodyn.pantograph import LumpedMassPantograph
 from pantodyn.reduction import (
     ApplicabilityThresholds,
     contact_wire_flexibility,
+    contact_wire_wave_impedance,
+    mean_conductance_damping,
     extract_reduced_model,
     fe_contact_point_uplift,
     modal_basis,
@@ -116,6 +118,72 @@ def test_static_variant_keeps_the_frequency_and_the_span_average_stiffness(refer
     # same damping ratio as the mode: c_c = 2 zeta sqrt(k_c m_c)
     p = rm.parameters
     assert p.c_c / (2 * math.sqrt(p.k_c * p.m_c)) == pytest.approx(rm.damping_ratio, rel=1e-12)
+
+
+def test_fe_mean_conductance_damping_is_the_contact_wire_wave_impedance(reference):
+    """Mean-value damping of the FE line (module :mod:`pantodyn.reduction.impedance`) vs 2 sqrt(T rho).
+
+    Observed on EN 50318 (span 5, 121 positions, the fixture's 320 modes up to 18.68 Hz):
+    0.5-18.6 Hz 361.5 N s/m against 328.6 N s/m (+10 %; with 400 modes, 1-20 Hz: 340, +3.6 %).
+    The catenary is a periodic structure (spans, dropper bays) with pass and stop bands, so
+    sub-band estimates swing with the band edges (1-10 Hz 363, 8-16 Hz 310, 12-18 Hz 486);
+    only the whole statistics band is what the ROM's constant dashpot stands for, and there
+    the messenger, coupled through the droppers, adds a few per cent to the bare wire. 15 %
+    bounds that band-edge sensitivity (361.5 vs 383.7 when the upper edge moves 18.6 -> 18.5 Hz
+    and one cluster of modes leaves the band: 6 %) on top of the +10 % observed.
+    """
+    model, basis = reference["model"], reference["basis"]
+    wire = model.layout.contact_wire
+    closed_form = contact_wire_wave_impedance(wire.tension, wire.mass_per_length)
+    assert closed_form == pytest.approx(2.0 * math.sqrt(20000.0 * 1.35), rel=1e-15)
+    xs = model.layout.support_x
+    span = np.linspace(xs[4], xs[5], 121)
+    assert mean_conductance_damping(basis, span, (0.5, 18.6)) == pytest.approx(closed_form, rel=0.15)
+    with pytest.raises(ParameterError, match="compute more modes"):
+        mean_conductance_damping(basis, span, (1.0, 40.0))
+
+
+def test_impedance_variant_carries_the_wave_impedance_and_the_static_stiffness(reference):
+    ref = reference
+    rm = _extract(ref, "impedance")
+    wire = ref["model"].layout.contact_wire
+    assert rm.parameters.c_c == pytest.approx(contact_wire_wave_impedance(wire.tension, wire.mass_per_length), rel=1e-15)
+    assert rm.parameters.k_c == pytest.approx(ref["profile"].span_average, rel=1e-15)
+    # the regularising mass puts sqrt(k_int / m_c) at 5 x the 20 Hz band
+    assert math.sqrt(rm.parameters.k_int / rm.parameters.m_c) / (2 * math.pi) == pytest.approx(100.0, rel=1e-12)
+
+
+def test_impedance_variant_does_not_depend_on_its_regularising_mass(reference):
+    """A wire's driving-point impedance has no mass term; m_c only regularises the state form.
+
+    Halving or doubling m_c moves the coordinate's own overdamped pole (sqrt(k_int / m_c) =
+    100 Hz) further from or closer to the 20 Hz band; the SD must not follow (observed changes
+    0.1-0.4 %, bound 1 %).
+    """
+    rm = _extract(reference, "impedance")
+    sd = {}
+    for factor in (0.5, 1.0, 2.0):
+        p = rm.parameters.model_copy(update={"m_c": rm.parameters.m_c * factor})
+        sd[factor] = rom_simulate(p, rm.scenario).indicators.contact_force_sd_N
+    assert sd[0.5] == pytest.approx(sd[1.0], rel=0.01)
+    assert sd[2.0] == pytest.approx(sd[1.0], rel=0.01)
+
+
+def test_impedance_variant_sd_error_on_the_reference_case(reference):
+    """Eq. (9) on EN 50318 at 250 km/h: the wave-impedance ROM's force indicators pass.
+
+    Observed (docs/validation.md): SD 35.70 vs 32.16 N (11.0 %), mean 119.49 vs 119.52 N
+    (0.03 %); the thresholds are the paper's Table 1 upper bands (SD 25 %, mean 8 %). The
+    undamped single-mode variants miss the SD by 300-450 % on the same case (test below).
+    """
+    from pantodyn.reduction.study import _indicator_values
+
+    rm = _extract(reference, "impedance")
+    res = rom_simulate(rm.parameters, rm.scenario)
+    fe = reference["fe"].indicators
+    assert relative_error_percent(fe.contact_force_sd_N, res.indicators.contact_force_sd_N) < 25.0
+    assert relative_error_percent(fe.mean_contact_force_N, res.indicators.mean_contact_force_N) < 8.0
+    assert _indicator_values(res.indicators)["p_contact_loss"] == 0.0     # the FE keeps contact too
 
 
 def test_stiffness_variation_recovers_a_cosine_profile():
@@ -378,5 +446,27 @@ def test_convergence_search_finds_the_smallest_count():
                  lambda m: None)
     # the grid brackets the crossing between 100 and 1000; bisection lands on 137 exactly
     assert conv.smallest_n == 137
+    assert conv.stable_n == 1000                  # the only grid count below 5 % with none above it after
     assert conv.speedup_at_smallest == pytest.approx(1.0 / 1.37)
     assert len(calls) <= 4 + 10                   # grid + log2(900) bisection steps
+
+
+def test_convergence_scan_separates_a_dip_from_the_converged_regime():
+    """The moving-contact N-mode error dips below the target and rises again (docs/validation.md):
+    the scan reports the first N below it and, apart, the N from which it stays below."""
+    from pantodyn.reduction.study import _scan
+
+    errors = {10: 18.0, 40: 6.0, 45: 3.7, 80: 28.0, 320: 57.0, 3200: 3.8, 4000: 0.2}
+
+    class Result:
+        def __init__(self, n):
+            e = errors.get(n, 30.0)
+            self.indicators = type("I", (), {"contact_force_sd_N": 100.0 + e, "mean_contact_force_N": 100.0})()
+            self.wall_time, self.highest_frequency_hz = 0.001 * n, float(n)
+
+    conv = _scan(lambda n: (None, Result(n)), [10, 45, 80, 320, 3200, 4000],
+                 {"contact_force_sd_N": 100.0, "mean_contact_force_N": 100.0}, 1.0, lambda m: None)
+    assert conv.smallest_n == 45                  # bisection 10..45 finds nothing smaller (30 % elsewhere)
+    assert conv.stable_n == 3200
+    assert conv.speedup_at_stable == pytest.approx(1.0 / 3.2)
+    assert "every scanned N >= 3200" in conv.summary()

@@ -41,9 +41,11 @@ def test_reduce_json_contract(json_run):
         assert set(row) == ROW_KEYS
     assert set(data["rom_parameters"]) == {"m_c", "c_c", "k_c", "m_p", "c_p", "k_p", "k_int", "c_int", "F_up"}
     assert data["speedup"] > 0
-    # both two-coordinate variants are reported with their own rows and verdicts
-    assert set(data["two_coordinate"]) == {"modal", "static"}
+    # every two-coordinate variant is reported with its own rows and verdict; the rows are the
+    # primary (default: impedance) variant's
+    assert set(data["two_coordinate"]) == {"modal", "static", "impedance"}
     assert "NOT APPLICABLE" in data["two_coordinate"]["modal"]["verdict"]
+    assert data["rom_parameters"] == data["two_coordinate"]["impedance"]["extraction"]["rom_parameters"]
 
 
 def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
@@ -66,8 +68,8 @@ def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
 
 def test_reduce_thresholds_are_user_settable(capsys):
     # every threshold loose except the contact-loss rows, whose reference is 0 (Eq. 9 undefined)
-    code, out, _ = run(capsys, "reduce", "--speed", "250", "--json", "--threshold", "contact_force_sd=1e6",
-                       "--threshold", "contact-wire-displacement=1e6")
+    code, out, _ = run(capsys, "reduce", "--speed", "250", "--json", "--variant", "modal",
+                       "--threshold", "contact_force_sd=1e6", "--threshold", "contact-wire-displacement=1e6")
     assert code == 0
     rows = {r["indicator"]: r for r in json.loads(out)["rows"]}
     assert rows["contact_force_sd_N"]["threshold_percent"] == 1e6 and rows["contact_force_sd_N"]["applicable"]

@@ -289,3 +289,23 @@ def test_compiled_and_numpy_recursions_agree(baseline, monkeypatch):
     # with contact loss: same switching instants to round-off over the first separations
     # (a long bouncing sequence amplifies round-off, so compare the first ten)
     assert np.allclose(fast_uni.separation_times[:10], slow_uni.separation_times[:10], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 0.3, 2.0, 20.0])
+def test_held_input_exponential_matches_scipy(scale):
+    """Batched exp([[A, B], [0, 0]]) (scaling and squaring, Taylor) against scipy.linalg.expm.
+
+    Tolerance 1e-12 of max |exp|: the Taylor cut is 1e-18 relative; what remains is rounding,
+    amplified by the s squarings (s = 6 at scale 20; observed 1.7e-13 there, 2e-16 at 0.3).
+    """
+    from scipy import linalg
+
+    from pantodyn.rom.time_domain import expm_held_input
+
+    rng = np.random.default_rng(7)
+    X = np.zeros((50, 8, 8))
+    X[:, :4, :] = rng.normal(size=(50, 4, 8)) * scale / 4.0
+    Phi, Gamma = expm_held_input(X[:, :4, :4], X[:, :4, 4:])
+    E = linalg.expm(X)
+    assert np.abs(Phi - E[:, :4, :4]).max() <= 1e-12 * np.abs(E).max()
+    assert np.abs(Gamma - E[:, :4, 4:]).max() <= 1e-12 * np.abs(E).max()

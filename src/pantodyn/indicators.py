@@ -7,6 +7,8 @@ framework paper's contact-loss probability and contact reliability (Eqs. 7-8).
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -91,8 +93,16 @@ def lowpass(force: np.ndarray, sample_rate: float, cutoff_hz: float = STANDARD_L
             f"lowpass_hz = {cutoff_hz!r}: out of range; allowed range (0, {0.5 * sample_rate:g}) [Hz] "
             "(below the Nyquist frequency of the record)"
         )
-    sos = signal.butter(LOWPASS_ORDER, cutoff_hz, btype="low", fs=sample_rate, output="sos")
+    sos = _butterworth(float(cutoff_hz), float(sample_rate)).copy()
     return signal.sosfiltfilt(sos, np.asarray(force, dtype=float))
+
+
+@functools.lru_cache(maxsize=64)
+def _butterworth(cutoff_hz: float, sample_rate: float) -> np.ndarray:
+    """Second-order sections of the low-pass (designed once per cut-off and rate)."""
+    sos = signal.butter(LOWPASS_ORDER, cutoff_hz, btype="low", fs=sample_rate, output="sos")
+    sos.flags.writeable = False
+    return sos
 
 
 def contact_force_indicators(

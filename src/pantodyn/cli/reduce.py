@@ -36,8 +36,9 @@ def _rows(err) -> list[list[str]]:
 @click.option("--preset", default="en50318-2002", show_default=True, help="FE preset (en50318-2002, benchmark-2015).")
 @click.option("--speed", type=float, required=True, help="Train speed [km/h].")
 @click.option("--modes", "modes", default=None, help="Also run the N-mode model with N modes (a number or 'all').")
-@click.option("--variant", type=click.Choice(["modal", "static"]), default="modal", show_default=True,
-              help="Two-coordinate variant for the JSON rows: k_c from the dominant mode or from the static k_eq (Eq. 10).")
+@click.option("--variant", type=click.Choice(["impedance", "modal", "static"]), default="impedance", show_default=True,
+              help="Two-coordinate variant for the JSON rows: impedance (k_c = static k_eq, c_c = wire wave impedance), "
+                   "modal (dominant mode) or static (k_eq with the dominant mode's frequency).")
 @click.option("--threshold", "thresholds", multiple=True, metavar="NAME=PCT",
               help="Error threshold [%] of an indicator, e.g. contact_force_sd=25 (repeatable).")
 @click.option("--droppers", type=click.Choice(["tension_only", "taut"]), default="tension_only", show_default=True,
@@ -47,7 +48,7 @@ def _rows(err) -> list[list[str]]:
 @click.option("--spans", "n_spans", type=int, help="Number of spans (default: the preset's).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the tables.")
 @click.option("--out", "out", type=click.Path(file_okay=False),
-              help="Write reduce.json, reduce.nc, reduce.png and the extracted ROM configs (rom_modal.toml, rom_static.toml).")
+              help="Write reduce.json, reduce.nc, reduce.png and the extracted ROM configs (rom_<variant>.toml).")
 def reduce(preset, speed, modes, variant, thresholds, droppers, static_correction, convergence, n_spans, as_json, out):
     """Reduce the FE model to the two-coordinate (and N-mode) model and print the Eq. (9) error table."""
     from pantodyn.reduction import ApplicabilityThresholds, run_reduction

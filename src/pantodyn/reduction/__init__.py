@@ -10,9 +10,13 @@ Modules by concern:
 - :mod:`.modal` - modal basis (shift-invert Lanczos or dense), Rayleigh modal damping, mode
   shapes along the contact wire, the modes a passing pantograph excites
   (:func:`modal_participation`);
-- :mod:`.extraction` - m_c, k_c, c_c from the dominant mode or k_c from the static point
-  stiffness (Eq. 10), the pantograph chain reduced to the head, the FE scenario mapped onto
-  :class:`~pantodyn.rom.ROMParameters` / :class:`~pantodyn.rom.Scenario` (:func:`extract_reduced_model`);
+- :mod:`.extraction` - m_c, k_c, c_c from the dominant mode, or k_c from the static point
+  stiffness (Eq. 10) with the dominant mode's frequency, or k_c from Eq. 10 with the contact
+  wire's wave impedance as c_c; the pantograph chain reduced to the head, the FE scenario
+  mapped onto :class:`~pantodyn.rom.ROMParameters` / :class:`~pantodyn.rom.Scenario`
+  (:func:`extract_reduced_model`);
+- :mod:`.impedance` - equivalent viscous damping of the FE contact wire by mean-value theory
+  (the check of the wave-impedance damping, :func:`mean_conductance_damping`);
 - :mod:`.nmode` - the N-mode model: modal superposition with a moving contact point, the FE
   pantograph and penalty contact, tension-only droppers (:func:`simulate_modes`);
 - :mod:`.error` - Eq. (9) tables and applicability thresholds (:class:`ReductionError`);
@@ -23,17 +27,19 @@ Quick start::
     from pantodyn.reduction import run_reduction
     study = run_reduction("en50318-2002", 250.0, modes=320)
     print(study.summary())
-    study.reduced_models["modal"].write_config("rom_en50318.toml")   # pantodyn rom --config ...
+    study.reduced_models["impedance"].write_config("rom_en50318.toml")   # pantodyn rom --config ...
 """
 
 from pantodyn.reduction.error import ApplicabilityThresholds, ErrorRow, ReductionError, reduction_error, relative_error_percent
 from pantodyn.reduction.extraction import (
     PantographReduction,
     ReducedModel,
+    contact_wire_wave_impedance,
     extract_reduced_model,
     reduce_pantograph,
     stiffness_variation,
 )
+from pantodyn.reduction.impedance import mean_conductance_damping
 from pantodyn.reduction.modal import (
     ModalBasis,
     ModalParticipation,
@@ -54,7 +60,7 @@ from pantodyn.reduction.study import ModeConvergence, ReductionStudy, fe_contact
 __all__ = [
     "ApplicabilityThresholds", "ErrorRow", "ModalBasis", "ModalParticipation", "ModeConvergence", "NModeResult",
     "PantographReduction", "ReducedModel", "ReductionError", "ReductionStudy", "contact_wire_flexibility",
-    "extract_reduced_model", "fe_contact_point_uplift", "interpolate_contact_wire", "modal_basis",
+    "contact_wire_wave_impedance", "extract_reduced_model", "fe_contact_point_uplift", "interpolate_contact_wire", "mean_conductance_damping", "modal_basis",
     "modal_participation", "moving_force_response", "rayleigh_damping_ratios", "reduce_pantograph",
     "reduction_error", "relative_error_percent", "residual_flexibility", "run_reduction", "simulate_modes",
     "stiffness_variation",

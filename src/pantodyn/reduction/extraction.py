@@ -55,12 +55,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pantodyn.errors import ParameterError
+from pantodyn.indicators import STANDARD_LOWPASS_HZ
 from pantodyn.reduction.modal import ModalBasis, ModalParticipation
 from pantodyn.rom.parameters import ROMParameters, Scenario
 
-STIFFNESS_VARIANTS = ("modal", "static")
+STIFFNESS_VARIANTS = ("modal", "static", "impedance")
 NORMALISATIONS = ("path_rms", "antinode")
 PANTOGRAPH_REDUCTIONS = ("guyan", "head")
+
+#: ``impedance`` variant: the contact-wire coordinate's own resonance on the contact spring,
+#: sqrt(k_int / m_c), is placed this many times above the statistics band (module docstring).
+IMPEDANCE_MASS_SEPARATION = 5.0
 
 #: Largest stiffness non-uniformity passed to the ROM (its Scenario requires alpha < 1 so
 #: that k_c(x) > 0); a larger fitted value is clipped and the clip is recorded.
@@ -124,6 +129,27 @@ def reduce_pantograph(pantograph, speed: float, method: str = "guyan") -> Pantog
     if method == "head":
         m = float(M[0, 0])
     return PantographReduction(m_p=m, c_p=c, k_p=k, F_up=float(pantograph.uplift_force(speed)), method=method)
+
+
+def contact_wire_wave_impedance(tension: float, mass_per_length: float) -> float:
+    """Driving-point impedance of a long tensioned wire, 2 sqrt(T rho) [N s/m].
+
+    A transverse point force on an infinite taut string sends equal waves both ways; the
+    force balance at the load point gives F = 2 sqrt(T rho) w', a pure dashpot (Graff, *Wave
+    Motion in Elastic Solids*, 1975, Section 1.1). The same value holds for a load moving at
+    v < c = sqrt(T / rho): the forward and backward wavenumbers become omega / (c +- v) but
+    the jump of slope at the load point, (T - rho v^2) [w'], still gives 2 i omega rho c.
+
+    Parameters
+    ----------
+    tension : float
+        Wire tension T [N].
+    mass_per_length : float
+        Wire mass per length rho [kg/m].
+    """
+    if not (tension > 0 and mass_per_length > 0):
+        raise ParameterError(f"tension = {tension!r}, mass_per_length = {mass_per_length!r}: both must be > 0 [N, kg/m]")
+    return 2.0 * math.sqrt(tension * mass_per_length)
 
 
 def stiffness_variation(profile, span_start: float, span_length: float) -> float:
@@ -326,12 +352,19 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     c_modal = a * m_c + b * k_modal                   # phi^T (a M + b K) phi
     zeta = c_modal / (2.0 * math.sqrt(k_modal * m_c))
     w_i = float(basis.omega[i])
+    wire = model.layout.contact_wire
+    wave_impedance = contact_wire_wave_impedance(wire.tension, wire.mass_per_length)
+    band_hz = lowpass_hz if lowpass_hz is not None else STANDARD_LOWPASS_HZ
     if variant == "modal":
         m, k_c, c_c = m_c, k_modal, c_modal
-    else:
+    elif variant == "static":
         k_c = profile.span_average
         m = k_c / w_i ** 2
         c_c = 2.0 * zeta * math.sqrt(k_c * m)
+    else:
+        k_c = profile.span_average
+        c_c = wave_impedance
+        m = float(contact.penalty_stiffness) / (2.0 * math.pi * IMPEDANCE_MASS_SEPARATION * band_hz) ** 2
     pan = reduce_pantograph(pantograph, speed, pantograph_reduction)
     params = ROMParameters(m_c=m, c_c=c_c, k_c=k_c, m_p=pan.m_p, c_p=pan.c_p, k_p=pan.k_p,
                            k_int=float(contact.penalty_stiffness), c_int=0.0, F_up=pan.F_up)
@@ -346,12 +379,17 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
                         lowpass_hz=lowpass_hz, seed=0)
     f_i = float(basis.frequencies_hz[i])
     ref = "RMS along the analysis section" if normalisation == "path_rms" else "antinode (largest amplitude)"
+    k_static = f"span average of the static k_eq = F/delta (Eq. 10), F = {profile.force:.1f} N, span {span}"
     prov = {
-        "m_c": (f"modal mass of FE mode {i + 1} ({f_i:.4f} Hz), shape scaled to its {ref}" if variant == "modal" else
-                f"k_c / omega^2 of FE mode {i + 1} ({f_i:.4f} Hz), Eq. 11"),
-        "k_c": (f"modal stiffness phi^T K phi of FE mode {i + 1}" if variant == "modal" else
-                f"span average of the static k_eq = F/delta (Eq. 10), F = {profile.force:.1f} N, span {span}"),
-        "c_c": f"Rayleigh damping of mode {i + 1}, zeta = {zeta:.5f}",
+        "m_c": {"modal": f"modal mass of FE mode {i + 1} ({f_i:.4f} Hz), shape scaled to its {ref}",
+                "static": f"k_c / omega^2 of FE mode {i + 1} ({f_i:.4f} Hz), Eq. 11",
+                "impedance": (f"no mass term in a wire's driving-point impedance; regularised: sqrt(k_int / m_c) "
+                              f"= {IMPEDANCE_MASS_SEPARATION:g} x the {band_hz:g} Hz statistics band")}[variant],
+        "k_c": {"modal": f"modal stiffness phi^T K phi of FE mode {i + 1}", "static": k_static,
+                "impedance": k_static}[variant],
+        "c_c": (f"wave impedance 2 sqrt(T rho) of the contact wire (T = {wire.tension:g} N, "
+                f"rho = {wire.mass_per_length:g} kg/m)" if variant == "impedance" else
+                f"Rayleigh damping of mode {i + 1}, zeta = {zeta:.5f}"),
         "m_p": "Guyan condensation of the FE pantograph onto the head" if pantograph_reduction == "guyan" else "FE head mass",
         "c_p": "Guyan condensation of the FE pantograph chain damping",
         "k_p": "Guyan condensation (series stiffness of the chain)",

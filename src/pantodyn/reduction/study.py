@@ -6,7 +6,7 @@
 2. modal analysis (shift-invert Lanczos, or the dense solver for ``modes="all"``), the mode
    ranking at this speed (:func:`~pantodyn.reduction.modal.modal_participation`) and the
    static stiffness profile of the first analysis span (Eq. 10, test force F_up);
-3. extracts the two-coordinate model in both variants (``modal``, ``static``;
+3. extracts the two-coordinate model in its three variants (``modal``, ``static``, ``impedance``;
    :mod:`pantodyn.reduction.extraction`) and runs it with :func:`pantodyn.rom.simulate`;
 4. optionally runs the N-mode model with N modes (:mod:`pantodyn.reduction.nmode`) and a
    convergence scan over N;
@@ -69,6 +69,11 @@ class ModeConvergence:
         None if no run reached it.
     fe_wall_time : float
         Wall time of the FE reference run [s].
+    stable_n : int or None
+        Smallest scanned N from which every larger scanned N also stays below the target
+        (the converged regime; the SD error of a moving-contact modal model dips below the
+        target at small N and rises again, docs/validation.md); None if the largest count
+        is above it.
     """
 
     counts: list
@@ -80,13 +85,20 @@ class ModeConvergence:
     target_percent: float
     smallest_n: int | None
     fe_wall_time: float
+    stable_n: int | None = None
+
+    def _speedup(self, n) -> float | None:
+        return None if n is None else self.fe_wall_time / self.wall_time[self.counts.index(n)]
 
     @property
     def speedup_at_smallest(self) -> float | None:
         """FE wall time / N-mode wall time at :attr:`smallest_n` [-] (None if not reached)."""
-        if self.smallest_n is None:
-            return None
-        return self.fe_wall_time / self.wall_time[self.counts.index(self.smallest_n)]
+        return self._speedup(self.smallest_n)
+
+    @property
+    def speedup_at_stable(self) -> float | None:
+        """FE wall time / N-mode wall time at :attr:`stable_n` [-] (None if not reached)."""
+        return self._speedup(self.stable_n)
 
     def to_dict(self) -> dict:
         """JSON-ready."""
@@ -94,7 +106,8 @@ class ModeConvergence:
                 "mean_error_percent": list(self.mean_error_percent), "sd_N": list(self.sd),
                 "wall_time_s": list(self.wall_time), "highest_frequency_hz": list(self.highest_frequency_hz),
                 "target_percent": self.target_percent, "smallest_n": self.smallest_n,
-                "speedup_at_smallest_n": self.speedup_at_smallest, "fe_wall_time_s": self.fe_wall_time}
+                "speedup_at_smallest_n": self.speedup_at_smallest, "stable_n": self.stable_n,
+                "speedup_at_stable_n": self.speedup_at_stable, "fe_wall_time_s": self.fe_wall_time}
 
     def summary(self) -> str:
         """Table of SD error vs N."""
@@ -108,6 +121,11 @@ class ModeConvergence:
         else:
             lines.append(f"  smallest N with SD error < {self.target_percent:g} %: {self.smallest_n} "
                          f"(speed-up over the FE run {self.speedup_at_smallest:.2f}x, modal analysis excluded)")
+        if self.stable_n is None:
+            lines.append(f"  the SD error does not stay below {self.target_percent:g} % up to the largest N scanned")
+        else:
+            lines.append(f"  below {self.target_percent:g} % for every scanned N >= {self.stable_n} "
+                         f"(speed-up {self.speedup_at_stable:.2f}x)")
         return "\n".join(lines)
 
 
@@ -179,7 +197,7 @@ class ReductionStudy:
         Parameters
         ----------
         variant : str, optional
-            ``modal`` or ``static`` (default: the primary variant).
+            ``modal``, ``static`` or ``impedance`` (default: the primary variant).
         """
         r = self.rom_results[variant or self.primary]
         return self.fe_wall_time / r.wall_time_s
@@ -407,7 +425,7 @@ def _nmode_values(res, basis, omega_ref: float) -> dict:
 
 
 def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, modes: int | str | None = None,
-                  primary: str = "modal", thresholds: ApplicabilityThresholds | None = None,
+                  primary: str = "impedance", thresholds: ApplicabilityThresholds | None = None,
                   normalisation: str = "path_rms", pantograph_reduction: str = "guyan",
                   droppers: str = "tension_only", static_correction: bool = False, convergence: bool = False,
                   convergence_counts=None, n_spans: int | None = None, element_length: float | None = None,
@@ -423,8 +441,10 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         Train speed [km/h].
     modes : int or "all", optional
         Run the N-mode model with this many modes ("all": every mode, dense solver).
-    primary : {"modal", "static"}
-        Two-coordinate variant reported in the JSON ``rows`` and ``rom_parameters``.
+    primary : {"impedance", "modal", "static"}
+        Two-coordinate variant reported in the JSON ``rows`` and ``rom_parameters`` (default
+        ``impedance``, the one whose force indicators stay within the thresholds on the
+        shipped presets; docs/validation.md).
     thresholds : ApplicabilityThresholds, optional
         Error thresholds (defaults: paper bands, see :mod:`pantodyn.reduction.error`).
     normalisation : {"path_rms", "antinode"}
@@ -543,8 +563,13 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         values = {"natural_frequency_rad_s": rm.natural_frequency_rad_s,
                   "contact_wire_displacement_m": _window_mean(t, res.dataset["x_c"].values, (rm.scenario.analysis_start, t[-1])),
                   **_indicator_values(res.indicators)}
-        notes = {"natural_frequency_rad_s": "0 by construction: the extraction keeps the frequency of FE mode "
-                                            f"{rm.mode + 1} ({rm.mode_frequency_hz:.4f} Hz)"}
+        if variant == "impedance":
+            zeta_c = rm.parameters.c_c / (2.0 * math.sqrt(rm.parameters.k_c * rm.parameters.m_c))
+            notes = {"natural_frequency_rad_s": f"not represented: the impedance coordinate is overdamped (zeta = "
+                                                f"{zeta_c:.1f}) and carries no catenary mode; sqrt(k_c/m_c) is shown"}
+        else:
+            notes = {"natural_frequency_rad_s": "0 by construction: the extraction keeps the frequency of FE mode "
+                                                f"{rm.mode + 1} ({rm.mode_frequency_hz:.4f} Hz)"}
         reduced[variant], rom_results[variant] = rm, res
         rom_errors[variant] = reduction_error(f"two-coordinate model ({variant})", reference, values, thresholds, notes)
 
@@ -594,10 +619,14 @@ def _scan(run_n, counts, reference, fe_wall: float, say) -> ModeConvergence:
 
     target = CONVERGENCE_TARGET_PERCENT
     first = None
-    for n in counts:
-        if evaluate(n) < target:
+    for n in counts:          # the whole grid: the error is not monotone in N
+        if evaluate(n) < target and first is None:
             first = n
+    stable = None
+    for n in reversed(counts):
+        if results[n][0] >= target:
             break
+        stable = n
     smallest = None
     if first is not None:
         lo = max([c for c in counts if c < first], default=0)    # last grid count above the target
@@ -613,4 +642,4 @@ def _scan(run_n, counts, reference, fe_wall: float, say) -> ModeConvergence:
     return ModeConvergence(counts=ns, sd_error_percent=[results[n][0] for n in ns],
                            mean_error_percent=[results[n][1] for n in ns], sd=[results[n][2] for n in ns],
                            wall_time=[results[n][3] for n in ns], highest_frequency_hz=[results[n][4] for n in ns],
-                           target_percent=target, smallest_n=smallest, fe_wall_time=float(fe_wall))
+                           target_percent=target, smallest_n=smallest, fe_wall_time=float(fe_wall), stable_n=stable)

@@ -46,9 +46,10 @@ class ROMResult:
         Structural parameters used.
     scenario : Scenario
         Scenario used, with the effective time step.
-    dataset : xarray.Dataset
-        Time histories (``time`` [s]): x_c, x_p [m], v_c, v_p [m/s], contact_force [N],
-        in_contact [-], position [m], k_c [N/m], wind_force [N], height_irregularity [m].
+    histories : dict
+        {name: (values, units, long name)} of the time histories, ``time`` first; the
+        :attr:`dataset` is built from them on first access (an xarray Dataset costs about
+        a millisecond, a sizeable share of a short run).
     indicators : ContactForceIndicators
         Contact-force indicators over the analysis window.
     natural_frequency_rad_s : float
@@ -63,7 +64,7 @@ class ROMResult:
 
     parameters: ROMParameters
     scenario: Scenario
-    dataset: xr.Dataset
+    histories: dict
     indicators: ContactForceIndicators
     natural_frequency_rad_s: float
     modes: CoupledModes
@@ -71,15 +72,28 @@ class ROMResult:
     recontact_times: list = field(default_factory=list)
     wall_time_s: float = 0.0
 
+    @functools.cached_property
+    def dataset(self) -> xr.Dataset:
+        """Time histories (``time`` [s]): x_c, x_p [m], v_c, v_p [m/s], contact_force [N],
+        in_contact [-], position [m], k_c [N/m], wind_force [N], height_irregularity [m]."""
+        time, time_units, time_name = self.histories["time"]
+        data = {name: ("time", values, {"units": units, "long_name": long_name})
+                for name, (values, units, long_name) in self.histories.items() if name != "time"}
+        return xr.Dataset(
+            data,
+            coords={"time": ("time", time, {"units": time_units, "long_name": time_name})},
+            attrs={"title": "pantodyn two-coordinate reduced-order model run", "model": "pantodyn.rom (paper Eqs. 4-6)"},
+        )
+
     @property
     def time(self) -> np.ndarray:
         """Sample times [s]."""
-        return self.dataset["time"].values
+        return self.histories["time"][0]
 
     @property
     def contact_force(self) -> np.ndarray:
         """Contact force F_int(t) [N]."""
-        return self.dataset["contact_force"].values
+        return self.histories["contact_force"][0]
 
     def to_dict(self) -> dict:
         """JSON-ready summary with the keys of ``pantodyn rom --json``."""
@@ -327,35 +341,31 @@ def _simulate(
     unilateral = scenario.contact_law == "unilateral"
     if not unilateral:
         contact0 = True
-    sol = solve_piecewise(branch(True), branch(False) if unilateral else None, switching, u, time, z0, contact0)
+    sol = solve_piecewise(branch(True), (lambda: branch(False)) if unilateral else None, switching, u, time, z0, contact0)
     force = np.einsum("ki,i->k", sol.z, C_F) + u @ D_F
     force = np.where(sol.in_contact, force, 0.0)
 
     indicators = contact_force_indicators(
         time, force, lowpass_hz=scenario.lowpass_hz, window=(scenario.analysis_start, time[-1])
     )
-    units = {
-        "x_c": ("m", "contact-wire displacement (dominant mode), upward"),
-        "x_p": ("m", "pantograph-head displacement, upward"),
-        "v_c": ("m/s", "contact-wire velocity"),
-        "v_p": ("m/s", "pantograph-head velocity"),
-    }
-    data = {name: ("time", sol.z[:, i], {"units": units[name][0], "long_name": units[name][1]}) for i, name in enumerate(units)}
-    data["contact_force"] = ("time", force, {"units": "N", "long_name": "interaction force F_int (Eq. 6)"})
-    data["in_contact"] = ("time", sol.in_contact.astype(np.int8), {"units": "1", "long_name": "1 in contact, 0 separated"})
-    data["position"] = ("time", position, {"units": "m", "long_name": "contact-point position along the line"})
-    data["k_c"] = ("time", k_of_t(time), {"units": "N/m", "long_name": "contact-wire stiffness seen by the pantograph"})
-    data["wind_force"] = ("time", u[:, 0], {"units": "N", "long_name": "generalised wind force Q_w"})
-    data["height_irregularity"] = ("time", y0, {"units": "m", "long_name": "contact-wire height irregularity y0"})
-    dataset = xr.Dataset(
-        data,
-        coords={"time": ("time", time, {"units": "s", "long_name": "time"})},
-        attrs={"title": "pantodyn two-coordinate reduced-order model run", "model": "pantodyn.rom (paper Eqs. 4-6)"},
-    )
+    histories = {"time": (time, "s", "time")}
+    for i, (name, units, long_name) in enumerate((
+        ("x_c", "m", "contact-wire displacement (dominant mode), upward"),
+        ("x_p", "m", "pantograph-head displacement, upward"),
+        ("v_c", "m/s", "contact-wire velocity"),
+        ("v_p", "m/s", "pantograph-head velocity"),
+    )):
+        histories[name] = (sol.z[:, i], units, long_name)
+    histories["contact_force"] = (force, "N", "interaction force F_int (Eq. 6)")
+    histories["in_contact"] = (sol.in_contact.astype(np.int8), "1", "1 in contact, 0 separated")
+    histories["position"] = (position, "m", "contact-point position along the line")
+    histories["k_c"] = (k_of_t(time), "N/m", "contact-wire stiffness seen by the pantograph")
+    histories["wind_force"] = (u[:, 0], "N", "generalised wind force Q_w")
+    histories["height_irregularity"] = (y0, "m", "contact-wire height irregularity y0")
     return ROMResult(
         parameters=params,
         scenario=scenario,
-        dataset=dataset,
+        histories=histories,
         indicators=indicators,
         natural_frequency_rad_s=uncoupled_natural_frequency(params),
         modes=coupled_modes(params),

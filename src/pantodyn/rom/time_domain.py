@@ -38,11 +38,57 @@ _GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
 _MAX_SWITCHES_PER_STEP = 16
 
 
-def _augmented(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    X = np.zeros(A.shape[:-2] + (N_STATES + N_INPUTS, N_STATES + N_INPUTS))
-    X[..., :N_STATES, :N_STATES] = A
-    X[..., :N_STATES, N_STATES:] = B
-    return X
+#: Truncation bound of :func:`expm_batch`: the first neglected Taylor term, relative.
+_EXPM_TOLERANCE = 1e-18
+#: Norm of the scaled argument at which :func:`expm_batch` stops halving.
+_EXPM_THETA = 0.5
+
+
+def expm_held_input(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """exp of the augmented [[A, B], [0, 0]] for a stack of small A, vectorised over the stack.
+
+    Returns Phi = exp(A) and Gamma = (sum_k A^(k-1) / k!) B, the blocks of
+    exp([[A, B], [0, 0]]) = [[Phi, Gamma], [0, I]] (held-input step). Scaling and squaring
+    with a Taylor polynomial: A / 2^s has 1-norm <= 0.5 and the series is cut where
+    theta^(d+1) / (d+1)! < 1e-18 (degree 14 at theta = 0.5, a bound on the relative
+    truncation error; Moler & Van Loan, SIAM Rev. 45 (2003) 3, "Method 3"); squaring the
+    augmented matrix, [[Phi, Gamma], [0, I]]^2 = [[Phi^2, Phi Gamma + Gamma], [0, I]], needs
+    only the n x n blocks. One set of matrix products serves the whole stack, where
+    :func:`scipy.linalg.expm` loops over it in Python; agreement with scipy is tested.
+
+    Parameters
+    ----------
+    A : array (..., n, n)
+    B : array (..., n, m)
+
+    Returns
+    -------
+    Phi : array (..., n, n)
+    Gamma : array (..., n, m)
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    norm = max(float(np.abs(A).sum(axis=-2).max()) if A.size else 0.0,
+               float(np.abs(B).sum(axis=-2).max()) if B.size else 0.0)
+    if not math.isfinite(norm):
+        raise ValueError("expm_held_input: non-finite matrix entries")
+    s = max(0, math.ceil(math.log2(norm / _EXPM_THETA))) if norm > _EXPM_THETA else 0
+    theta = norm / 2.0**s
+    degree, bound = 1, theta
+    while bound * theta / (degree + 1) > _EXPM_TOLERANCE and degree < 40:
+        degree += 1
+        bound *= theta / degree
+    Y = A / 2.0**s
+    eye = np.eye(A.shape[-1])
+    P = np.broadcast_to(eye, A.shape)    # Horner: P = I + Y/2 (I + Y/3 (... (I + Y/d)))
+    for k in range(degree - 1, 0, -1):   # = sum_{k>=1} Y^(k-1) / k!
+        P = eye + (Y @ P) / (k + 1)
+    Phi = eye + Y @ P
+    Gamma = P @ (B / 2.0**s)
+    for _ in range(s):
+        Gamma = Phi @ Gamma + Gamma
+        Phi = Phi @ Phi
+    return Phi, Gamma
 
 
 def magnus_transition(A1, A2, B, dt):
@@ -66,11 +112,17 @@ def magnus_transition(A1, A2, B, dt):
     col = np.abs(Bs).max(axis=0)
     usable = col > 1e-150  # a column of denormal-size entries is left unscaled (no overflow)
     q[usable] = w / col[usable]
-    X1, X2 = _augmented(A1 * scale_A, Bs * q), _augmented(A2 * scale_A, Bs * q)
-    omega = 0.5 * dt * (X1 + X2) + (math.sqrt(3.0) / 12.0) * dt**2 * (X2 @ X1 - X1 @ X2)
-    E = linalg.expm(omega)
-    Phi = E[..., :N_STATES, :N_STATES] / scale_A
-    Gamma = E[..., :N_STATES, N_STATES:] * S[:, None] / q
+    # Omega of the augmented X = [[A, B], [0, 0]] in blocks: [X2, X1] = [[A2 A1 - A1 A2, (A2 - A1) B], [0, 0]]
+    a1, a2, b = A1 * scale_A, A2 * scale_A, Bs * q
+    c = (math.sqrt(3.0) / 12.0) * dt**2
+    omega_A = 0.5 * dt * (a1 + a2)
+    omega_B = dt * b
+    if A1 is not A2 and not np.array_equal(A1, A2):
+        omega_A = omega_A + c * (a2 @ a1 - a1 @ a2)
+        omega_B = omega_B + c * ((a2 - a1) @ b)
+    E_phi, E_gam = expm_held_input(omega_A, omega_B)
+    Phi = E_phi / scale_A
+    Gamma = E_gam * S[:, None] / q
     return Phi, Gamma
 
 
@@ -188,6 +240,19 @@ class Branch:
     time_invariant: bool = True
 
 
+class _Branches:
+    """{True: contact, False: free} with the free branch built on first use."""
+
+    def __init__(self, contact: Branch, free):
+        self._items = {True: contact, False: free}
+
+    def __getitem__(self, mode: bool) -> Branch:
+        item = self._items[mode]
+        if not isinstance(item, Branch):
+            item = self._items[mode] = item()
+        return item
+
+
 @dataclass
 class PiecewiseSolution:
     """States on the grid, branch at each grid instant and the located switching instants."""
@@ -209,6 +274,10 @@ def solve_piecewise(
 ) -> PiecewiseSolution:
     """Advance the model on the grid ``time``; ``free=None`` means bilateral (one branch).
 
+    ``free`` may also be a zero-argument callable returning the free-flight branch: it is
+    then built only if the contact is ever lost (its period of transition matrices costs as
+    much as the contact branch's).
+
     Starts from state ``z0`` in the contact branch if ``in_contact0``; ``u`` holds the input
     of each step, ``time`` the output grid.
     ``switching(z, u)`` (vectorised over leading axes) is positive exactly when the bodies
@@ -223,7 +292,7 @@ def solve_piecewise(
     state = np.zeros(N, dtype=bool)
     sol = PiecewiseSolution(z=z, in_contact=state)
 
-    branches = {True: contact, False: free}
+    branches = _Branches(contact, free)
 
     def crossed(mode: bool, s):
         return s <= 0.0 if mode else s > 0.0
