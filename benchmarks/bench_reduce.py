@@ -11,8 +11,9 @@ Prints, per case (preset:speed in km/h):
    variants) on the same scenario, and the speed-up FE / ROM;
 3. with the full modal basis (dense solver, every mode): the N-mode model's contact-force SD
    error against the FE for N on a geometric grid, the smallest N with an SD error below 5 %
-   (bisection between grid points), its wall time and speed-up; for tension-only droppers
-   (the FE's law) and, for the error budget, with the droppers held taut (the linear line);
+   (bisection between grid points) and the N from which it stays below, their wall times and
+   speed-ups; for tension-only droppers (the FE's law) without and with the static correction
+   of the truncated modes and, for the error budget, with the droppers held taut (the linear line);
 4. with ``--table-speeds``: the Eq. (9) tables of docs/validation.md (both presets, two speeds).
 
 Timings vary with the load of the (shared) machine; the figures are printed, never asserted.
@@ -47,7 +48,7 @@ def case(name: str, kmh: float, repeat: int, convergence: bool) -> None:
     simulate(model, pr.pantograph, v, contact=pr.contact)            # warm-up (numba kernels, caches)
     fe, fe_wall = best_of(lambda: simulate(model, pr.pantograph, v, contact=pr.contact, lowpass_hz=pr.lowpass_hz), repeat)
     study = run_reduction(name, kmh)
-    rm = study.reduced_models["modal"]
+    rm = study.reduced_models["modal"]      # the dominant-mode figures
     basis_f = rm.mode_frequency_hz * 2 * np.pi
     print(f"dominant mode {rm.mode + 1} ({rm.mode_frequency_hz:.4f} Hz), share {100 * rm.participation.dynamic_share[rm.mode]:.1f} %")
     for var, r in study.reduced_models.items():
@@ -83,26 +84,44 @@ def case(name: str, kmh: float, repeat: int, convergence: bool) -> None:
     t0 = time.perf_counter()
     basis = modal_basis(model, None)
     print(f"full modal basis (dense eigh, {basis.n_modes} modes): {time.perf_counter() - t0:.1f} s")
-    for droppers in ("tension_only", "taut"):
-        st = run_reduction(name, kmh, convergence=True, droppers=droppers, basis=basis)
-        print(f"-- droppers {droppers}")
+    for droppers, correction in (("tension_only", False), ("tension_only", True), ("taut", False)):
+        st = run_reduction(name, kmh, convergence=True, droppers=droppers, static_correction=correction, basis=basis)
+        print(f"-- droppers {droppers}, static correction {'on' if correction else 'off'}")
         print(st.convergence.summary().replace("\n", "\n   "))
 
 
 def tables() -> None:
+    """The Eq. (9) tables of docs/validation.md, as markdown."""
     from pantodyn.reduction import run_reduction
 
-    print("\n=== Eq. (9) tables (two-coordinate model; N-mode model with 320 modes) ===")
+    labels = {"natural_frequency_rad_s": ("omega_n dominant mode [rad/s]", 1.0, ".2f"),
+              "contact_wire_displacement_m": ("mean uplift at the contact point [mm]", 1e3, ".2f"),
+              "mean_contact_force_N": ("mean contact force F_m [N]", 1.0, ".2f"),
+              "contact_force_sd_N": ("SD sigma [N]", 1.0, ".2f"),
+              "p_contact_loss": ("P(F <= 0), time fraction", 1.0, ".4f"),
+              "p_contact_loss_gaussian": ("P(F <= 0), Gaussian", 1.0, ".2e")}
+    print("\n=== Eq. (9) tables (two-coordinate variants; N-mode model with 320 modes) ===")
     for name, speeds in (("en50318-2002", (250.0, 300.0)), ("benchmark-2015", (275.0, 320.0))):
         for kmh in speeds:
             st = run_reduction(name, kmh, modes=320)
-            print(f"\n{name} {kmh:g} km/h: FE {st.fe_wall_time:.2f} s")
-            for err in (*st.rom_errors.values(), st.nmode_error):
-                cells = []
-                for r in err.rows:
-                    e = "undef." if not np.isfinite(r.error_percent) else f"{r.error_percent:.1f}"
-                    cells.append(f"{r.indicator}: FE {r.reference:.5g} / red. {r.rom:.5g} -> {e} %")
-                print(f"  {err.model}: " + "; ".join(cells))
+            tables_ = [*st.rom_errors.values(), st.nmode_error]
+            print(f"\n#### {name}, {kmh:g} km/h\n")
+            print("| indicator | FE | " + " | ".join(f"{e.model} | err %" for e in tables_) + " |")
+            print("|---|---|" + "---|---|" * len(tables_))
+            for key, (label, scale, fmt) in labels.items():
+                ref = tables_[0].row(key).reference
+                cells = [format(ref * scale, fmt)]
+                for e in tables_:
+                    r = e.row(key)
+                    err = "undef.*" if not np.isfinite(r.error_percent) else f"{r.error_percent:.1f}"
+                    cells += [format(r.rom * scale, fmt), err]
+                print(f"| {label} | " + " | ".join(cells) + " |")
+            walls = ", ".join(f"{v} {1e3 * r.wall_time_s:.1f} ms ({st.rom_speedup(v):.0f} x)" for v, r in st.rom_results.items())
+            print(f"\nFE {st.fe_wall_time:.2f} s; two-coordinate {walls}; N-mode {st.nmode.wall_time:.2f} s; "
+                  "verdicts: " + ", ".join(f"{e.model}: {'applicable' if e.applicable else 'NOT applicable'}" for e in tables_))
+            imp = st.reduced_models["impedance"]
+            print("impedance variant: " + ", ".join(f"{k} {v:.4g}" for k, v in imp.parameters.model_dump().items())
+                  + f"; alpha {imp.scenario.stiffness_variation:.3f}; contact losses {len(st.rom_results['impedance'].separation_times)}")
 
 
 def main() -> None:

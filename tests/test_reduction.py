@@ -446,7 +446,7 @@ def test_convergence_search_finds_the_smallest_count():
                  lambda m: None)
     # the grid brackets the crossing between 100 and 1000; bisection lands on 137 exactly
     assert conv.smallest_n == 137
-    assert conv.stable_n == 1000                  # the only grid count below 5 % with none above it after
+    assert conv.stable_n == 137                   # every evaluated count from 137 on is below 5 %
     assert conv.speedup_at_smallest == pytest.approx(1.0 / 1.37)
     assert len(calls) <= 4 + 10                   # grid + log2(900) bisection steps
 

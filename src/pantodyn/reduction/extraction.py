@@ -1,6 +1,6 @@
 """Automatic extraction of the two-coordinate model (paper Eqs. 4-6) from the FE model.
 
-Contact-wire coordinate (paper Eq. 4, m_c x_c'' + c_c x_c' + k_c x_c = Q_w + F_int), two
+Contact-wire coordinate (paper Eq. 4, m_c x_c'' + c_c x_c' + k_c x_c = Q_w + F_int), three
 documented variants:
 
 ``modal`` (paper Eqs. 2-3: one retained mode)
@@ -30,9 +30,24 @@ documented variants:
     ``eq11_frequency_with_modal_mass_rad_s``: it misses the FE frequency by a factor of 3-4 on
     the shipped lines, because one global mode carries only a fraction of the point compliance.)
 
+``impedance`` (default of ``pantodyn reduce``: the wire as the pantograph meets it)
+    k_c = the Eq. (10) span average of k_eq, as ``static``; c_c = 2 sqrt(T rho), the
+    driving-point impedance of the contact wire (:func:`contact_wire_wave_impedance`): a
+    point force on a long taut wire radiates waves both ways, which a single undamped mode
+    cannot (the Rayleigh damping of the dominant mode is 5.5 N s/m on EN 50318, the wave
+    impedance 329 N s/m). The FE line agrees: its band-mean driving-point damping
+    (mean-value theory, :func:`pantodyn.reduction.impedance.mean_conductance_damping`) is
+    340 N s/m over 1-20 Hz on EN 50318. A wire's driving-point impedance has no mass term
+    (a least-squares fit of Re Z = k - m omega^2 to the FE line gives m = -0.3 kg), so m_c
+    only regularises the state form: sqrt(k_int / m_c) is put at
+    :data:`IMPEDANCE_MASS_SEPARATION` x the statistics band (5 x 20 Hz, m_c = 0.127 kg with
+    the 50 kN/m contact), where halving or doubling it moves the SD by < 1 % (tested). The
+    coordinate is overdamped (zeta = 8.5): it carries no catenary mode, so its sqrt(k_c/m_c)
+    is not the FE's first-band frequency and the reduction error table says so.
+
 The stiffness non-uniformity seen along the span (the ROM's k_c (1 + alpha cos(2 pi x / L)),
-stiffest at the supports) is the first cosine Fourier coefficient of k_eq(x) / <k_eq>, for both
-variants; the dropper-pitch harmonic is left at 0 (the EN 50318 dropper spacing is not
+stiffest at the supports) is the first cosine Fourier coefficient of k_eq(x) / <k_eq>, for every
+variant; the dropper-pitch harmonic is left at 0 (the EN 50318 dropper spacing is not
 uniform, so no single harmonic order represents it; assumption).
 
 Pantograph coordinate (paper Eq. 5, one mass m_p on k_p, c_p with the uplift F_up):
@@ -328,8 +343,8 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
         ROM time step [s].
     lowpass_hz : float or None
         Low-pass cut-off of the statistics [Hz] (the FE's).
-    variant : {"modal", "static"}
-        Source of k_c.
+    variant : {"modal", "static", "impedance"}
+        Source of k_c, m_c and c_c (module docstring).
     normalisation : {"path_rms", "antinode"}
         Reference amplitude of the mode.
     pantograph_reduction : {"guyan", "head"}

@@ -70,7 +70,7 @@ class ModeConvergence:
     fe_wall_time : float
         Wall time of the FE reference run [s].
     stable_n : int or None
-        Smallest scanned N from which every larger scanned N also stays below the target
+        Smallest evaluated N (grid and bisection) from which every larger evaluated N stays below the target
         (the converged regime; the SD error of a moving-contact modal model dips below the
         target at small N and rises again, docs/validation.md); None if the largest count
         is above it.
@@ -581,7 +581,8 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
                                      "element_length_m": settings.element_length, "time_step_s": settings.time_step,
                                      "n_spans": model.layout.n_spans, "backend": resolve_backend(backend)})
 
-    flex = contact_wire_flexibility(model) if static_correction and not basis.complete else None
+    # once for every truncated run (a complete basis needs none, but its truncations do)
+    flex = contact_wire_flexibility(model) if static_correction else None
 
     def run_n(n):
         b = basis if n >= basis.n_modes else basis.truncate(int(n))
@@ -622,11 +623,6 @@ def _scan(run_n, counts, reference, fe_wall: float, say) -> ModeConvergence:
     for n in counts:          # the whole grid: the error is not monotone in N
         if evaluate(n) < target and first is None:
             first = n
-    stable = None
-    for n in reversed(counts):
-        if results[n][0] >= target:
-            break
-        stable = n
     smallest = None
     if first is not None:
         lo = max([c for c in counts if c < first], default=0)    # last grid count above the target
@@ -639,6 +635,11 @@ def _scan(run_n, counts, reference, fe_wall: float, say) -> ModeConvergence:
                 lo = mid
         smallest = hi
     ns = sorted(results)
+    stable = None
+    for n in reversed(ns):
+        if results[n][0] >= target:
+            break
+        stable = n
     return ModeConvergence(counts=ns, sd_error_percent=[results[n][0] for n in ns],
                            mean_error_percent=[results[n][1] for n in ns], sd=[results[n][2] for n in ns],
                            wall_time=[results[n][3] for n in ns], highest_frequency_hz=[results[n][4] for n in ns],

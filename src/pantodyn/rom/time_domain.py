@@ -30,17 +30,17 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import linalg, optimize
+from scipy import optimize
 
-from pantodyn.rom.model import N_INPUTS, N_STATES
+from pantodyn.rom.model import N_STATES
 
 _GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
 _MAX_SWITCHES_PER_STEP = 16
 
 
-#: Truncation bound of :func:`expm_batch`: the first neglected Taylor term, relative.
+#: Truncation bound of :func:`expm_held_input`: the first neglected Taylor term, relative.
 _EXPM_TOLERANCE = 1e-18
-#: Norm of the scaled argument at which :func:`expm_batch` stops halving.
+#: Norm of the scaled argument at which :func:`expm_held_input` stops halving.
 _EXPM_THETA = 0.5
 
 
