@@ -371,7 +371,10 @@ def test_applicability_flag_trips_at_the_threshold():
     above = dict(ref, contact_force_sd_N=25.01)
     err = reduction_error("test", ref, above)
     assert not err.row("contact_force_sd_N").applicable and not err.applicable
-    assert "NOT APPLICABLE" in err.verdict() and "contact-force SD" in err.verdict()
+    verdict = err.verdict()
+    assert "NOT APPLICABLE" in verdict and "contact-force SD" in verdict.split("Within its thresholds")[0]
+    # the indicators that pass are named apart (the range of use, Section 2.2)
+    assert "mean contact force" in verdict.split("Within its thresholds")[1]
     # a user threshold moves the limit
     loose = ApplicabilityThresholds.from_strings(["contact-force-sd=30"])
     assert reduction_error("test", ref, above, loose).applicable

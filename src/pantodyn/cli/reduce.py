@@ -73,10 +73,10 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
                         for r in rm.participation.ranking(4))
     click.echo(f"Modes the pantograph excites most (share of the contact-wire motion): {ranking}")
     columns = ["indicator", "FE", "reduced", "error %", "threshold %", "ok"]
-    for v, err in study.rom_errors.items():
-        p = study.reduced_models[v].parameters
+    for v in study.variants_primary_first():
+        err, p = study.rom_errors[v], study.reduced_models[v].parameters
         click.echo("")
-        print_table(f"Two-coordinate model ({v}): m_c {p.m_c:.1f} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
+        print_table(f"Two-coordinate model ({v}{', primary' if v == study.primary else ''}): m_c {p.m_c:.4g} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
                     f"m_p {p.m_p:.2f} kg, k_p {p.k_p:.1f} N/m; speed-up over FE {study.rom_speedup(v):.1f}x",
                     columns, _rows(err))
         for note in err.notes.values():

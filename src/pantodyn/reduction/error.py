@@ -198,9 +198,12 @@ class ReductionError:
         for r in failing:
             err = "undefined (the reference is 0)" if not math.isfinite(r.error_percent) else f"{r.error_percent:.1f} %"
             parts.append(f"{r.label} {err} > {r.threshold_percent:g} %")
+        passing = [r.label for r in self.rows if r.applicable]
+        within = (f" Within its thresholds (usable for these alone, in this scenario): {'; '.join(passing)}."
+                  if passing else "")
         return (f"{self.model}: NOT APPLICABLE for quantitative assessment - the reduction error exceeds its "
                 f"threshold for {'; '.join(parts)}. Use the finite-element model for these indicators; the "
-                "reduced model is at most a trend indicator here.")
+                f"reduced model is at most a trend indicator here.{within}")
 
     def summary(self) -> str:
         """The table as text plus the verdict."""

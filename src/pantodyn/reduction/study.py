@@ -186,6 +186,10 @@ class ReductionStudy:
     convergence: ModeConvergence | None = None
     settings: dict = field(default_factory=dict)
 
+    def variants_primary_first(self) -> list[str]:
+        """The two-coordinate variants, the primary one first."""
+        return [self.primary] + [v for v in self.rom_errors if v != self.primary]
+
     @property
     def fe_wall_time(self) -> float:
         """Wall time of the FE run [s]."""
@@ -260,10 +264,10 @@ class ReductionStudy:
         ranking = ", ".join(f"mode {r['mode']} {r['frequency_hz']:.3f} Hz {100 * r['dynamic_share']:.0f} %"
                             for r in rm.participation.ranking(4))
         lines.append(f"Dominant modes seen by the pantograph (share of the contact-wire motion): {ranking}")
-        for v, e in self.rom_errors.items():
-            p = self.reduced_models[v].parameters
+        for v in self.variants_primary_first():
+            e, p = self.rom_errors[v], self.reduced_models[v].parameters
             lines.append("")
-            lines.append(f"Two-coordinate model, {v} variant: m_c {p.m_c:.1f} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
+            lines.append(f"Two-coordinate model, {v} variant{' (primary)' if v == self.primary else ''}: m_c {p.m_c:.4g} kg, k_c {p.k_c:.0f} N/m, c_c {p.c_c:.2f} N s/m, "
                          f"m_p {p.m_p:.2f} kg, k_p {p.k_p:.1f} N/m, c_p {p.c_p:.1f} N s/m, F_up {p.F_up:.1f} N, "
                          f"alpha {self.reduced_models[v].scenario.stiffness_variation:.3f}; "
                          f"speed-up {self.rom_speedup(v):.1f}x")
