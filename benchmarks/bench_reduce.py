@@ -14,7 +14,9 @@ Prints, per case (preset:speed in km/h):
    (bisection between grid points) and the N from which it stays below, their wall times and
    speed-ups; for tension-only droppers (the FE's law) without and with the static correction
    of the truncated modes and, for the error budget, with the droppers held taut (the linear line);
-4. with ``--table-speeds``: the Eq. (9) tables of docs/validation.md (both presets, two speeds).
+4. with ``--table-speeds``: the Eq. (9) tables of docs/validation.md (both presets, two speeds);
+5. with ``--line-lengths 10 20 40``: FE and impedance-ROM wall times on EN 50318 lines of that
+   many spans at 250 km/h (the FE's cost grows with DOFs x duration, the ROM's with duration).
 
 Timings vary with the load of the (shared) machine; the figures are printed, never asserted.
 """
@@ -124,18 +126,42 @@ def tables() -> None:
                   + f"; alpha {imp.scenario.stiffness_variation:.3f}; contact losses {len(st.rom_results['impedance'].separation_times)}")
 
 
+def line_lengths(spans, repeat: int) -> None:
+    from pantodyn.catenary import build_catenary, load_fe_preset, simulate
+    from pantodyn.reduction import run_reduction
+    from pantodyn.rom import simulate as rom_simulate
+
+    print("\n=== speed-up against the line length (EN 50318, 250 km/h, impedance variant) ===")
+    v = 250.0 / 3.6
+    for n in spans:
+        study = run_reduction("en50318-2002", 250.0, n_spans=n)
+        pr = load_fe_preset("en50318-2002", n_spans=n)
+        model = build_catenary(pr.catenary, 0.5)
+        fe, fe_wall = best_of(lambda: simulate(model, pr.pantograph, v, contact=pr.contact, lowpass_hz=pr.lowpass_hz), repeat)
+        rm = study.reduced_models["impedance"]
+        rom_simulate(rm.parameters, rm.scenario)
+        _, rom_wall = best_of(lambda: rom_simulate(rm.parameters, rm.scenario), max(repeat, 5))
+        sd = study.rom_errors["impedance"].row("contact_force_sd_N")
+        print(f"{n:3d} spans: FE {fe_wall:.3f} s ({fe.n_dof} DOFs, {fe.simulated_time:.2f} s simulated), "
+              f"ROM {1e3 * rom_wall:.2f} ms ({rm.scenario.duration:.2f} s), speed-up {fe_wall / rom_wall:.0f} x; "
+              f"SD FE {sd.reference:.2f} N, ROM {sd.rom:.2f} N ({sd.error_percent:.1f} %)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--presets", nargs="+", default=["en50318-2002:250", "benchmark-2015:275"])
+    ap.add_argument("--presets", nargs="*", default=["en50318-2002:250", "benchmark-2015:275"])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-convergence", action="store_true")
     ap.add_argument("--table-speeds", action="store_true")
+    ap.add_argument("--line-lengths", nargs="*", type=int, default=[], metavar="SPANS")
     args = ap.parse_args()
     for item in args.presets:
         name, kmh = item.split(":")
         case(name, float(kmh), args.repeat, not args.no_convergence)
     if args.table_speeds:
         tables()
+    if args.line_lengths:
+        line_lengths(args.line_lengths, args.repeat)
 
 
 if __name__ == "__main__":

@@ -53,17 +53,20 @@ def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
     assert code == 0
     assert "NOT APPLICABLE for quantitative assessment" in out
     assert "Use the finite-element model" in out
-    for name in ("reduce.json", "reduce.nc", "reduce.png", "rom_modal.toml", "rom_static.toml"):
+    for name in ("reduce.json", "reduce.nc", "reduce.png", "rom_modal.toml", "rom_static.toml", "rom_impedance.toml"):
         assert (tmp_path / name).is_file()
-    # the extracted model is an ordinary ROM config: `pantodyn rom --config` accepts it
-    code, out, _ = run(capsys, "rom", "--config", str(tmp_path / "rom_static.toml"), "--json")
-    assert code == 0
-    rom = json.loads(out)
     saved = json.loads((tmp_path / "reduce.json").read_text())
-    assert rom["parameters"]["k_c"] == pytest.approx(saved["two_coordinate"]["static"]["extraction"]["rom_parameters"]["k_c"])
-    # same model, same scenario: the ROM command reproduces the SD of the table
-    sd_row = [r for r in saved["two_coordinate"]["static"]["rows"] if r["indicator"] == "contact_force_sd_N"][0]
-    assert rom["contact_force_sd_N"] == pytest.approx(sd_row["rom"], rel=1e-9)
+    for variant in ("static", "impedance"):
+        # the extracted model is an ordinary ROM config: `pantodyn rom --config` accepts it
+        code, out, _ = run(capsys, "rom", "--config", str(tmp_path / f"rom_{variant}.toml"), "--json")
+        assert code == 0
+        rom = json.loads(out)
+        extracted = saved["two_coordinate"][variant]["extraction"]["rom_parameters"]
+        assert rom["parameters"]["k_c"] == pytest.approx(extracted["k_c"])
+        assert rom["parameters"]["c_c"] == pytest.approx(extracted["c_c"])
+        # same model, same scenario: the ROM command reproduces the SD of the table
+        sd_row = [r for r in saved["two_coordinate"][variant]["rows"] if r["indicator"] == "contact_force_sd_N"][0]
+        assert rom["contact_force_sd_N"] == pytest.approx(sd_row["rom"], rel=1e-9)
 
 
 def test_reduce_thresholds_are_user_settable(capsys):
