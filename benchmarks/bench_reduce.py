@@ -96,28 +96,28 @@ def tables() -> None:
     """The Eq. (9) tables of docs/validation.md, as markdown."""
     from pantodyn.reduction import run_reduction
 
-    labels = {"natural_frequency_rad_s": ("omega_n dominant mode [rad/s]", 1.0, ".2f"),
-              "contact_wire_displacement_m": ("mean uplift at the contact point [mm]", 1e3, ".2f"),
-              "mean_contact_force_N": ("mean contact force F_m [N]", 1.0, ".2f"),
-              "contact_force_sd_N": ("SD sigma [N]", 1.0, ".2f"),
-              "p_contact_loss": ("P(F <= 0), time fraction", 1.0, ".4f"),
-              "p_contact_loss_gaussian": ("P(F <= 0), Gaussian", 1.0, ".2e")}
+    labels = {"natural_frequency_rad_s": ("omega_n dominant mode [rad/s]", 1.0, ".2f", "5-12 %"),
+              "contact_wire_displacement_m": ("mean uplift at the contact point [mm]", 1e3, ".2f", "- (20 %, assumption)"),
+              "mean_contact_force_N": ("mean contact force F_m [N]", 1.0, ".2f", "4-8 %"),
+              "contact_force_sd_N": ("SD sigma [N]", 1.0, ".2f", "15-25 %"),
+              "p_contact_loss": ("P(F <= 0), time fraction", 1.0, ".4f", "up to 30 %"),
+              "p_contact_loss_gaussian": ("P(F <= 0), Gaussian", 1.0, ".2e", "up to 30 %")}
     print("\n=== Eq. (9) tables (two-coordinate variants; N-mode model with 320 modes) ===")
     for name, speeds in (("en50318-2002", (250.0, 300.0)), ("benchmark-2015", (275.0, 320.0))):
         for kmh in speeds:
             st = run_reduction(name, kmh, modes=320)
             tables_ = [*st.rom_errors.values(), st.nmode_error]
             print(f"\n#### {name}, {kmh:g} km/h\n")
-            print("| indicator | FE | " + " | ".join(f"{e.model} | err %" for e in tables_) + " |")
-            print("|---|---|" + "---|---|" * len(tables_))
-            for key, (label, scale, fmt) in labels.items():
+            print("| indicator | FE | " + " | ".join(f"{e.model} | err %" for e in tables_) + " | paper Table 1 band |")
+            print("|---|---|" + "---|---|" * len(tables_) + "---|")
+            for key, (label, scale, fmt, band) in labels.items():
                 ref = tables_[0].row(key).reference
                 cells = [format(ref * scale, fmt)]
                 for e in tables_:
                     r = e.row(key)
                     err = "undef.*" if not np.isfinite(r.error_percent) else f"{r.error_percent:.1f}"
                     cells += [format(r.rom * scale, fmt), err]
-                print(f"| {label} | " + " | ".join(cells) + " |")
+                print(f"| {label} | " + " | ".join(cells) + f" | {band} |")
             walls = ", ".join(f"{v} {1e3 * r.wall_time_s:.1f} ms ({st.rom_speedup(v):.0f} x)" for v, r in st.rom_results.items())
             print(f"\nFE {st.fe_wall_time:.2f} s; two-coordinate {walls}; N-mode {st.nmode.wall_time:.2f} s; "
                   "verdicts: " + ", ".join(f"{e.model}: {'applicable' if e.applicable else 'NOT applicable'}" for e in tables_))
