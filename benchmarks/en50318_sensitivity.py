@@ -3,7 +3,7 @@
 Usage: ``python benchmarks/en50318_sensitivity.py [--speed 250] [--json out.json] [--figure out.png]``
 
 Runs :func:`pantodyn.studies.sensitivity.en50318_sensitivity` with its default cases: one
-full 10-span FE run per model case (28 runs with the baseline, 1-8 s each depending on the machine) plus
+full FE run per model case (29 runs with the baseline, 1-8 s each depending on the machine) plus
 post-processing cases on the baseline records. The preset is not modified. The markdown table
 goes to stdout, a summary of which cases move which indicator across its range to stderr.
 """

@@ -251,6 +251,10 @@ DEFAULT_CASES: tuple[SensitivityCase, ...] = (
                     analysis_spans=(3, 8)),
     SensitivityCase("uplift supports (bounding spans 5-6, assumption)", "all interior supports",
                     "largest uplift anywhere on the line (start-up included)", uplift_supports="interior"),
+    # --- model length
+    SensitivityCase("line length (10 spans, secondary)", "20 spans",
+                    "ends twice as far from the central analysis spans (10-11 of 20): a model-length check",
+                    catenary={"n_spans": 20}),
 )
 
 
