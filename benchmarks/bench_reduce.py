@@ -15,7 +15,7 @@ Prints, per case (preset:speed in km/h):
    speed-ups; for tension-only droppers (the FE's law) without and with the static correction
    of the truncated modes and, for the error budget, with the droppers held taut (the linear line);
 4. with ``--table-speeds``: the Eq. (9) tables of docs/validation.md (both presets, two speeds);
-5. with ``--line-lengths 10 20 40``: FE and impedance-ROM wall times on EN 50318 lines of that
+5. with ``--line-lengths 10 20 40``: FE and ROM (moving variant) wall times on EN 50318 lines of that
    many spans at 250 km/h (the FE's cost grows with DOFs x duration, the ROM's with duration).
 
 Timings vary with the load of the (shared) machine; the figures are printed, never asserted.
@@ -121,9 +121,10 @@ def tables() -> None:
             walls = ", ".join(f"{v} {1e3 * r.wall_time_s:.1f} ms ({st.rom_speedup(v):.0f} x)" for v, r in st.rom_results.items())
             print(f"\nFE {st.fe_wall_time:.2f} s; two-coordinate {walls}; N-mode {st.nmode.wall_time:.2f} s; "
                   "verdicts: " + ", ".join(f"{e.model}: {'applicable' if e.applicable else 'NOT applicable'}" for e in tables_))
-            imp = st.reduced_models["impedance"]
-            print("impedance variant: " + ", ".join(f"{k} {v:.4g}" for k, v in imp.parameters.model_dump().items())
-                  + f"; alpha {imp.scenario.stiffness_variation:.3f}; contact losses {len(st.rom_results['impedance'].separation_times)}")
+            for v in ("impedance", "moving"):
+                rm = st.reduced_models[v]
+                print(f"{v} variant: " + ", ".join(f"{k} {x:.4g}" for k, x in rm.parameters.model_dump().items())
+                      + f"; alpha {rm.scenario.stiffness_variation:.3f}; contact losses {len(st.rom_results[v].separation_times)}")
 
 
 def line_lengths(spans, repeat: int) -> None:
@@ -131,17 +132,17 @@ def line_lengths(spans, repeat: int) -> None:
     from pantodyn.reduction import run_reduction
     from pantodyn.rom import simulate as rom_simulate
 
-    print("\n=== speed-up against the line length (EN 50318, 250 km/h, impedance variant) ===")
+    print("\n=== speed-up against the line length (EN 50318, 250 km/h, moving variant) ===")
     v = 250.0 / 3.6
     for n in spans:
         study = run_reduction("en50318-2002", 250.0, n_spans=n)
         pr = load_fe_preset("en50318-2002", n_spans=n)
         model = build_catenary(pr.catenary, 0.5)
         fe, fe_wall = best_of(lambda: simulate(model, pr.pantograph, v, contact=pr.contact, lowpass_hz=pr.lowpass_hz), repeat)
-        rm = study.reduced_models["impedance"]
+        rm = study.reduced_models["moving"]
         rom_simulate(rm.parameters, rm.scenario)
         _, rom_wall = best_of(lambda: rom_simulate(rm.parameters, rm.scenario), max(repeat, 5))
-        sd = study.rom_errors["impedance"].row("contact_force_sd_N")
+        sd = study.rom_errors["moving"].row("contact_force_sd_N")
         print(f"{n:3d} spans: FE {fe_wall:.3f} s ({fe.n_dof} DOFs, {fe.simulated_time:.2f} s simulated), "
               f"ROM {1e3 * rom_wall:.2f} ms ({rm.scenario.duration:.2f} s), speed-up {fe_wall / rom_wall:.0f} x; "
               f"SD FE {sd.reference:.2f} N, ROM {sd.rom:.2f} N ({sd.error_percent:.1f} %)")

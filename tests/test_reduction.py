@@ -29,7 +29,7 @@ from pantodyn.reduction import (
 from pantodyn.reduction import _nmode_kernel
 from pantodyn.rom import simulate as rom_simulate
 from pantodyn.rom.config import build_rom_inputs, read_config
-from pantodyn.studies.stiffness import static_stiffness_profile
+from pantodyn.studies.stiffness import moving_load_stiffness_profile, static_stiffness_profile
 
 SPEED = 250.0 / 3.6
 
@@ -45,7 +45,9 @@ def reference():
     window = fe.analysis_windows[0]
     part = modal_participation(basis.truncate(60), SPEED, pr.pantograph.uplift_force(SPEED), window)
     profile = static_stiffness_profile(model, force=pr.pantograph.uplift_force(SPEED), span=5)
-    return {"preset": pr, "model": model, "fe": fe, "basis": basis, "part": part, "profile": profile, "window": window}
+    moving = moving_load_stiffness_profile(model, SPEED, pr.pantograph.uplift_force(SPEED), contact=pr.contact, span=5)
+    return {"preset": pr, "model": model, "fe": fe, "basis": basis, "part": part, "profile": profile, "window": window,
+            "moving": moving}
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +59,7 @@ def small():
 
 def _extract(ref, variant="modal", **kw):
     pr = ref["preset"]
+    kw.setdefault("moving_profile", ref["moving"])
     return extract_reduced_model(ref["model"], ref["basis"], ref["part"], ref["profile"], pr.pantograph, pr.contact,
                                  speed=SPEED, window=ref["window"], presag=pr.catenary.max_presag, time_step=1e-3,
                                  lowpass_hz=20.0, variant=variant, **kw)
@@ -184,6 +187,63 @@ def test_impedance_variant_sd_error_on_the_reference_case(reference):
     assert relative_error_percent(fe.contact_force_sd_N, res.indicators.contact_force_sd_N) < 25.0
     assert relative_error_percent(fe.mean_contact_force_N, res.indicators.mean_contact_force_N) < 8.0
     assert _indicator_values(res.indicators)["p_contact_loss"] == 0.0     # the FE keeps contact too
+
+
+def test_moving_load_test_tends_to_the_static_load_test_at_low_speed(small):
+    """Eq. (10) at speed: at 5 m/s the moving-load profile is the static one.
+
+    At 5 m/s the span passes at 0.08 Hz against the line's first band at about 0.8 Hz, so
+    the quasi-static amplification is at most (0.08 / 0.8)^2 = 1 %; observed -0.3 % on the
+    span average (the rest: output instants instead of stations, and the probe's ringing),
+    bound 1.5 %.
+    """
+    model, _, st = small
+    moving = moving_load_stiffness_profile(model, 5.0, 120.0, settings=st, span=2)
+    static = static_stiffness_profile(model, force=120.0, span=2)
+    assert moving.span_average == pytest.approx(static.span_average, rel=0.015)
+    # the probe carries the force: its 20 Hz contact force stays within 1 % of F
+    assert moving.metadata["probe_force_sd_N"] < 0.01 * 120.0
+    assert moving.metadata["probe_force_mean_N"] == pytest.approx(120.0, rel=0.01)
+
+
+def test_moving_load_softening_is_bracketed_by_the_taut_wire(reference):
+    """At 250 km/h (v = 0.57 c) the line is softer than in statics, but less than a free wire.
+
+    A taut string without supports loaded by a moving force has its static stiffness times
+    (1 - v^2 / c^2) (the moving-frame tension T - rho v^2; Fryba 1999, Ch. 13): 0.674 here.
+    Supports and droppers stay in the ground frame and resist part of that softening, so the
+    FE line must fall between the two (observed ratio 0.788; 2305 against 2926 N/m).
+    """
+    c = reference["preset"].catenary.contact_wire_wave_speed
+    ratio = reference["moving"].span_average / reference["profile"].span_average
+    assert 1.0 - (SPEED / c) ** 2 < ratio < 1.0
+    assert reference["moving"].metadata["probe_force_sd_N"] < 0.01 * reference["moving"].force
+
+
+def test_moving_variant_error_on_the_reference_case(reference):
+    """Eq. (9) on EN 50318 at 250 km/h for the default (``moving``) variant.
+
+    Observed (docs/validation.md): mean uplift 52.10 vs 53.94 mm (3.4 %), SD 34.63 vs 32.16 N
+    (7.7 %), mean 119.03 vs 119.52 N (0.4 %), no contact loss; thresholds: uplift 20 %, SD
+    25 %, F_m 8 % (the paper's Table 1 upper bands).
+    """
+    from pantodyn.reduction.study import _window_mean
+
+    ref = reference
+    rm = _extract(ref, "moving")
+    assert rm.parameters.k_c == pytest.approx(ref["moving"].span_average, rel=1e-15)
+    res = rom_simulate(rm.parameters, rm.scenario)
+    fe = ref["fe"]
+    pr = ref["preset"]
+    uplift = _window_mean(fe.dataset["time"].values,
+                          fe_contact_point_uplift(fe, ref["model"], pr.pantograph, pr.contact, SPEED), ref["window"])
+    rom_uplift = float(res.dataset["x_c"].values[res.time >= ref["window"][0]].mean())
+    assert relative_error_percent(uplift, rom_uplift) < 20.0
+    assert relative_error_percent(fe.indicators.contact_force_sd_N, res.indicators.contact_force_sd_N) < 25.0
+    assert relative_error_percent(fe.indicators.mean_contact_force_N, res.indicators.mean_contact_force_N) < 8.0
+    assert res.indicators.p_contact_loss == 0.0
+    with pytest.raises(ParameterError, match="moving_profile"):
+        _extract(ref, "moving", moving_profile=None)
 
 
 def test_stiffness_variation_recovers_a_cosine_profile():

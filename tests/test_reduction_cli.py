@@ -42,10 +42,10 @@ def test_reduce_json_contract(json_run):
     assert set(data["rom_parameters"]) == {"m_c", "c_c", "k_c", "m_p", "c_p", "k_p", "k_int", "c_int", "F_up"}
     assert data["speedup"] > 0
     # every two-coordinate variant is reported with its own rows and verdict; the rows are the
-    # primary (default: impedance) variant's
-    assert set(data["two_coordinate"]) == {"modal", "static", "impedance"}
+    # primary (default: moving) variant's
+    assert set(data["two_coordinate"]) == {"modal", "static", "impedance", "moving"}
     assert "NOT APPLICABLE" in data["two_coordinate"]["modal"]["verdict"]
-    assert data["rom_parameters"] == data["two_coordinate"]["impedance"]["extraction"]["rom_parameters"]
+    assert data["rom_parameters"] == data["two_coordinate"]["moving"]["extraction"]["rom_parameters"]
 
 
 def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
@@ -53,10 +53,11 @@ def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):
     assert code == 0
     assert "NOT APPLICABLE for quantitative assessment" in out
     assert "Use the finite-element model" in out
-    for name in ("reduce.json", "reduce.nc", "reduce.png", "rom_modal.toml", "rom_static.toml", "rom_impedance.toml"):
+    for name in ("reduce.json", "reduce.nc", "reduce.png", "rom_modal.toml", "rom_static.toml", "rom_impedance.toml",
+                 "rom_moving.toml"):
         assert (tmp_path / name).is_file()
     saved = json.loads((tmp_path / "reduce.json").read_text())
-    for variant in ("static", "impedance"):
+    for variant in ("static", "moving"):
         # the extracted model is an ordinary ROM config: `pantodyn rom --config` accepts it
         code, out, _ = run(capsys, "rom", "--config", str(tmp_path / f"rom_{variant}.toml"), "--json")
         assert code == 0

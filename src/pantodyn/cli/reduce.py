@@ -36,9 +36,11 @@ def _rows(err) -> list[list[str]]:
 @click.option("--preset", default="en50318-2002", show_default=True, help="FE preset (en50318-2002, benchmark-2015).")
 @click.option("--speed", type=float, required=True, help="Train speed [km/h].")
 @click.option("--modes", "modes", default=None, help="Also run the N-mode model with N modes (a number or 'all').")
-@click.option("--variant", type=click.Choice(["impedance", "modal", "static"]), default="impedance", show_default=True,
-              help="Two-coordinate variant for the JSON rows: impedance (k_c = static k_eq, c_c = wire wave impedance), "
-                   "modal (dominant mode) or static (k_eq with the dominant mode's frequency).")
+@click.option("--variant", type=click.Choice(["moving", "impedance", "modal", "static"]), default="moving",
+              show_default=True,
+              help="Two-coordinate variant for the JSON rows: moving (k_c from the load test at the train speed, "
+                   "c_c = wire wave impedance), impedance (static k_eq, wave impedance), modal (dominant mode) or "
+                   "static (k_eq with the dominant mode's frequency).")
 @click.option("--threshold", "thresholds", multiple=True, metavar="NAME=PCT",
               help="Error threshold [%] of an indicator, e.g. contact_force_sd=25 (repeatable).")
 @click.option("--droppers", type=click.Choice(["tension_only", "taut"]), default="tension_only", show_default=True,

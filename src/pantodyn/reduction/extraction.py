@@ -1,6 +1,6 @@
 """Automatic extraction of the two-coordinate model (paper Eqs. 4-6) from the FE model.
 
-Contact-wire coordinate (paper Eq. 4, m_c x_c'' + c_c x_c' + k_c x_c = Q_w + F_int), three
+Contact-wire coordinate (paper Eq. 4, m_c x_c'' + c_c x_c' + k_c x_c = Q_w + F_int), four
 documented variants:
 
 ``modal`` (paper Eqs. 2-3: one retained mode)
@@ -30,7 +30,7 @@ documented variants:
     ``eq11_frequency_with_modal_mass_rad_s``: it misses the FE frequency by a factor of 3-4 on
     the shipped lines, because one global mode carries only a fraction of the point compliance.)
 
-``impedance`` (default of ``pantodyn reduce``: the wire as the pantograph meets it)
+``impedance`` (the wire as the pantograph meets it, without an FE run)
     k_c = the Eq. (10) span average of k_eq, as ``static``; c_c = 2 sqrt(T rho), the
     driving-point impedance of the contact wire (:func:`contact_wire_wave_impedance`): a
     point force on a long taut wire radiates waves both ways, which a single undamped mode
@@ -45,9 +45,17 @@ documented variants:
     coordinate is overdamped (zeta = 8.5): it carries no catenary mode, so its sqrt(k_c/m_c)
     is not the FE's first-band frequency and the reduction error table says so.
 
+``moving`` (default of ``pantodyn reduce``: ``impedance`` at the train speed)
+    As ``impedance``, with k_c and alpha from the Eq. (10) load test repeated with the force
+    moving at the train speed (:func:`pantodyn.studies.stiffness.moving_load_stiffness_profile`,
+    one FE run with a constant force): the static k_eq is the v -> 0 limit, and a load moving
+    at 0.5-0.7 times the wire's wave speed meets a softer line (EN 50318 at 250 km/h: span
+    average 2305 against 2926 N/m, alpha 0.21 against 0.39). Speed-dependent: extract once
+    per speed.
+
 The stiffness non-uniformity seen along the span (the ROM's k_c (1 + alpha cos(2 pi x / L)),
-stiffest at the supports) is the first cosine Fourier coefficient of k_eq(x) / <k_eq>, for every
-variant; the dropper-pitch harmonic is left at 0 (the EN 50318 dropper spacing is not
+stiffest at the supports) is the first cosine Fourier coefficient of k_eq(x) / <k_eq> (of the
+moving-load k_v(x) for ``moving``); the dropper-pitch harmonic is left at 0 (the EN 50318 dropper spacing is not
 uniform, so no single harmonic order represents it; assumption).
 
 Pantograph coordinate (paper Eq. 5, one mass m_p on k_p, c_p with the uplift F_up):
@@ -74,7 +82,7 @@ from pantodyn.indicators import STANDARD_LOWPASS_HZ
 from pantodyn.reduction.modal import ModalBasis, ModalParticipation
 from pantodyn.rom.parameters import ROMParameters, Scenario
 
-STIFFNESS_VARIANTS = ("modal", "static", "impedance")
+STIFFNESS_VARIANTS = ("modal", "static", "impedance", "moving")
 NORMALISATIONS = ("path_rms", "antinode")
 PANTOGRAPH_REDUCTIONS = ("guyan", "head")
 
@@ -226,6 +234,8 @@ class ReducedModel:
         The reduced pantograph.
     provenance : dict
         {field: text} how every ROM value was obtained.
+    moving_profile : pantodyn.studies.stiffness.StiffnessProfile or None
+        k_v along the span from the moving-load test (``moving`` variant).
     """
 
     parameters: ROMParameters
@@ -243,6 +253,7 @@ class ReducedModel:
     modal_mass: float = 0.0
     modal_stiffness: float = 0.0
     provenance: dict = field(default_factory=dict)
+    moving_profile: object = None
 
     @property
     def natural_frequency_rad_s(self) -> float:
@@ -295,6 +306,7 @@ class ReducedModel:
             "static_test_force_N": float(self.stiffness_profile.force),
             "stiffness_variation_fit": self.stiffness_variation_fit,
             "eq11_frequency_with_modal_mass_rad_s": math.sqrt(self.stiffness_profile.span_average / self.modal_mass),
+            "moving_load_stiffness_mean_N_m": None if self.moving_profile is None else self.moving_profile.span_average,
             "pantograph_reduction": self.pantograph.method,
             "provenance": dict(self.provenance),
         }
@@ -315,7 +327,8 @@ def _toml_value(value) -> str:
 def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticipation, profile,
                           pantograph, contact, *, speed: float, window: tuple[float, float], presag: float,
                           time_step: float, lowpass_hz: float | None, variant: str = "modal",
-                          normalisation: str = "path_rms", pantograph_reduction: str = "guyan") -> ReducedModel:
+                          normalisation: str = "path_rms", pantograph_reduction: str = "guyan",
+                          moving_profile=None) -> ReducedModel:
     """Map the FE line and pantograph onto :class:`ROMParameters` and a :class:`Scenario` (module docstring).
 
     Parameters
@@ -349,6 +362,9 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
         Reference amplitude of the mode.
     pantograph_reduction : {"guyan", "head"}
         Pantograph reduction (:func:`reduce_pantograph`).
+    moving_profile : pantodyn.studies.stiffness.StiffnessProfile, optional
+        k_v along the same span from the moving-load test at ``speed``
+        (:func:`pantodyn.studies.stiffness.moving_load_stiffness_profile`); needed by ``moving``.
     """
     from pantodyn.errors import did_you_mean
 
@@ -377,7 +393,10 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
         m = k_c / w_i ** 2
         c_c = 2.0 * zeta * math.sqrt(k_c * m)
     else:
-        k_c = profile.span_average
+        if variant == "moving" and moving_profile is None:
+            raise ParameterError("moving_profile: the 'moving' variant needs the moving-load stiffness profile "
+                                 "(pantodyn.studies.stiffness.moving_load_stiffness_profile)")
+        k_c = (moving_profile if variant == "moving" else profile).span_average
         c_c = wave_impedance
         m = float(contact.penalty_stiffness) / (2.0 * math.pi * IMPEDANCE_MASS_SEPARATION * band_hz) ** 2
     pan = reduce_pantograph(pantograph, speed, pantograph_reduction)
@@ -386,7 +405,7 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     xs = model.layout.support_x
     span = int(profile.span) if profile.span is not None else int(np.searchsorted(xs, profile.positions.mean()))
     span_start, span_length = float(xs[span - 1]), float(xs[span] - xs[span - 1])
-    alpha_fit = stiffness_variation(profile, span_start, span_length)
+    alpha_fit = stiffness_variation(moving_profile if variant == "moving" else profile, span_start, span_length)
     alpha = min(max(alpha_fit, 0.0), MAX_STIFFNESS_VARIATION)
     t0, t1 = window
     scenario = Scenario(speed=speed, span_length=span_length, stiffness_variation=alpha, dropper_harmonic=0.0,
@@ -395,15 +414,18 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     f_i = float(basis.frequencies_hz[i])
     ref = "RMS along the analysis section" if normalisation == "path_rms" else "antinode (largest amplitude)"
     k_static = f"span average of the static k_eq = F/delta (Eq. 10), F = {profile.force:.1f} N, span {span}"
+    k_moving = (f"span average of k_v = F/w under F = {moving_profile.force:.1f} N moving at {speed:.2f} m/s "
+                f"(FE moving-load test, Eq. 10 at speed), span {span}" if moving_profile is not None else "")
     prov = {
         "m_c": {"modal": f"modal mass of FE mode {i + 1} ({f_i:.4f} Hz), shape scaled to its {ref}",
                 "static": f"k_c / omega^2 of FE mode {i + 1} ({f_i:.4f} Hz), Eq. 11",
                 "impedance": (f"no mass term in a wire's driving-point impedance; regularised: sqrt(k_int / m_c) "
-                              f"= {IMPEDANCE_MASS_SEPARATION:g} x the {band_hz:g} Hz statistics band")}[variant],
+                              f"= {IMPEDANCE_MASS_SEPARATION:g} x the {band_hz:g} Hz statistics band")}.get(
+            variant, f"as impedance: sqrt(k_int / m_c) = {IMPEDANCE_MASS_SEPARATION:g} x the {band_hz:g} Hz band"),
         "k_c": {"modal": f"modal stiffness phi^T K phi of FE mode {i + 1}", "static": k_static,
-                "impedance": k_static}[variant],
+                "impedance": k_static, "moving": k_moving}[variant],
         "c_c": (f"wave impedance 2 sqrt(T rho) of the contact wire (T = {wire.tension:g} N, "
-                f"rho = {wire.mass_per_length:g} kg/m)" if variant == "impedance" else
+                f"rho = {wire.mass_per_length:g} kg/m)" if variant in ("impedance", "moving") else
                 f"Rayleigh damping of mode {i + 1}, zeta = {zeta:.5f}"),
         "m_p": "Guyan condensation of the FE pantograph onto the head" if pantograph_reduction == "guyan" else "FE head mass",
         "c_p": "Guyan condensation of the FE pantograph chain damping",
@@ -411,7 +433,7 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
         "k_int": "FE penalty contact stiffness",
         "c_int": "FE contact has no damping",
         "F_up": "FE uplift F_0 + a v^2 at the speed",
-        "stiffness_variation": (f"cos fit of k_eq(x) along span {span}" +
+        "stiffness_variation": (f"cos fit of {'k_v' if variant == 'moving' else 'k_eq'}(x) along span {span}" +
                                 (f" (fitted {alpha_fit:.3f}, clipped)" if alpha != alpha_fit else "")),
         "dropper_harmonic": "not fitted (non-uniform dropper spacing)",
         "presag": "FE design mid-span pre-sag",
@@ -422,4 +444,5 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     return ReducedModel(parameters=params, scenario=scenario, variant=variant, mode=i, mode_frequency_hz=f_i,
                         damping_ratio=zeta, normalisation=normalisation, reference_amplitude=float(r),
                         participation=participation, stiffness_profile=profile, pantograph=pan,
+                        moving_profile=moving_profile if variant == "moving" else None,
                         stiffness_variation_fit=alpha_fit, modal_mass=m_c, modal_stiffness=k_modal, provenance=prov)

@@ -6,7 +6,7 @@
 2. modal analysis (shift-invert Lanczos, or the dense solver for ``modes="all"``), the mode
    ranking at this speed (:func:`~pantodyn.reduction.modal.modal_participation`) and the
    static stiffness profile of the first analysis span (Eq. 10, test force F_up);
-3. extracts the two-coordinate model in its three variants (``modal``, ``static``, ``impedance``;
+3. extracts the two-coordinate model in its four variants (``modal``, ``static``, ``impedance``, ``moving``;
    :mod:`pantodyn.reduction.extraction`) and runs it with :func:`pantodyn.rom.simulate`;
 4. optionally runs the N-mode model with N modes (:mod:`pantodyn.reduction.nmode`) and a
    convergence scan over N;
@@ -17,7 +17,8 @@
 Timing (no assertion, see benchmarks/bench_reduce.py): FE wall time is the FE run
 (integration + post-processing, the line already built), the two-coordinate wall time is
 :func:`pantodyn.rom.simulate`, the N-mode wall time is its run (set-up, loop, statistics);
-the one-off costs of the modal analysis and of the static load tests are reported apart.
+the one-off costs of the modal analysis, of the static load tests and of the moving-load test
+(one FE run with a constant force) are reported apart.
 """
 
 from __future__ import annotations
@@ -159,6 +160,8 @@ class ReductionStudy:
         Wall time of the static stiffness profile [s].
     n_basis_modes : int
         Modes computed.
+    moving_load_test_time : float
+        Wall time of the moving-load stiffness profile (one FE run) [s].
     nmode : NModeResult or None
         The N-mode run (``modes`` given).
     nmode_error : ReductionError or None
@@ -181,6 +184,7 @@ class ReductionStudy:
     modal_analysis_time: float
     static_test_time: float
     n_basis_modes: int
+    moving_load_test_time: float = 0.0
     nmode: object = None
     nmode_error: ReductionError | None = None
     convergence: ModeConvergence | None = None
@@ -201,7 +205,7 @@ class ReductionStudy:
         Parameters
         ----------
         variant : str, optional
-            ``modal``, ``static`` or ``impedance`` (default: the primary variant).
+            ``modal``, ``static``, ``impedance`` or ``moving`` (default: the primary variant).
         """
         r = self.rom_results[variant or self.primary]
         return self.fe_wall_time / r.wall_time_s
@@ -250,7 +254,8 @@ class ReductionStudy:
             "fe": {"wall_time_s": self.fe_wall_time, "n_dof": self.fe.n_dof, "analysis_window_s": list(self.fe.analysis_windows[0]),
                    "dropper_slack_events": self.fe.dropper_slack_events, **self.fe.indicators.to_dict()},
             "timing": {"fe_s": self.fe_wall_time, "modal_analysis_s": self.modal_analysis_time,
-                       "static_load_tests_s": self.static_test_time, "modes_computed": self.n_basis_modes},
+                       "static_load_tests_s": self.static_test_time, "moving_load_test_s": self.moving_load_test_time,
+                       "modes_computed": self.n_basis_modes},
             "settings": dict(self.settings),
         }
         return out
@@ -259,7 +264,8 @@ class ReductionStudy:
         """Plain-text report: the tables, the verdicts, the speed-ups."""
         lines = [f"Modal reduction of the FE model, preset {self.preset}, {self.speed * 3.6:g} km/h "
                  f"(FE: {self.fe.n_dof} DOFs, {self.fe_wall_time:.2f} s; modal analysis {self.modal_analysis_time:.2f} s, "
-                 f"{self.n_basis_modes} modes; static load tests {self.static_test_time:.2f} s)"]
+                 f"{self.n_basis_modes} modes; static load tests {self.static_test_time:.2f} s; moving-load test "
+                 f"{self.moving_load_test_time:.2f} s)"]
         rm = self.reduced_models[self.primary]
         ranking = ", ".join(f"mode {r['mode']} {r['frequency_hz']:.3f} Hz {100 * r['dynamic_share']:.0f} %"
                             for r in rm.participation.ranking(4))
@@ -429,7 +435,7 @@ def _nmode_values(res, basis, omega_ref: float) -> dict:
 
 
 def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, modes: int | str | None = None,
-                  primary: str = "impedance", thresholds: ApplicabilityThresholds | None = None,
+                  primary: str = "moving", thresholds: ApplicabilityThresholds | None = None,
                   normalisation: str = "path_rms", pantograph_reduction: str = "guyan",
                   droppers: str = "tension_only", static_correction: bool = False, convergence: bool = False,
                   convergence_counts=None, n_spans: int | None = None, element_length: float | None = None,
@@ -445,10 +451,10 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         Train speed [km/h].
     modes : int or "all", optional
         Run the N-mode model with this many modes ("all": every mode, dense solver).
-    primary : {"impedance", "modal", "static"}
+    primary : {"moving", "impedance", "modal", "static"}
         Two-coordinate variant reported in the JSON ``rows`` and ``rom_parameters`` (default
-        ``impedance``, the one whose force indicators stay within the thresholds on the
-        shipped presets; docs/validation.md).
+        ``moving``: the wire's stiffness at the train speed and its wave impedance;
+        docs/validation.md).
     thresholds : ApplicabilityThresholds, optional
         Error thresholds (defaults: paper bands, see :mod:`pantodyn.reduction.error`).
     normalisation : {"path_rms", "antinode"}
@@ -482,7 +488,7 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
     from pantodyn.reduction.modal import modal_basis, modal_participation
     from pantodyn.reduction.nmode import contact_wire_flexibility, resolve_backend, simulate_modes
     from pantodyn.rom import simulate as rom_simulate
-    from pantodyn.studies.stiffness import static_stiffness_profile
+    from pantodyn.studies.stiffness import moving_load_stiffness_profile, static_stiffness_profile
 
     say = progress or (lambda message: None)
     thresholds = thresholds or ApplicabilityThresholds()
@@ -545,6 +551,11 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
     first_span = settings.analysis_spans(model.layout.n_spans)[0]
     profile = static_stiffness_profile(model, force=pan.uplift_force(speed), span=first_span)
     t_static = _time.perf_counter() - t0
+    say("moving-load test (Eq. 10 at the train speed, one FE run with a constant force)")
+    t0 = _time.perf_counter()
+    moving = moving_load_stiffness_profile(model, speed, pan.uplift_force(speed), contact=contact, settings=settings,
+                                           span=first_span)
+    t_moving = _time.perf_counter() - t0
 
     # ---- reference values
     omega_ref = float(2.0 * math.pi * part.frequencies_hz[part.dominant_mode])
@@ -561,13 +572,14 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
         say(f"two-coordinate model ({variant})")
         rm = extract_reduced_model(model, basis, part, profile, pan, contact, speed=speed, window=window, presag=presag,
                                    time_step=settings.time_step, lowpass_hz=fe_preset.lowpass_hz, variant=variant,
-                                   normalisation=normalisation, pantograph_reduction=pantograph_reduction)
+                                   normalisation=normalisation, pantograph_reduction=pantograph_reduction,
+                                   moving_profile=moving)
         res = rom_simulate(rm.parameters, rm.scenario)
         t = res.time
         values = {"natural_frequency_rad_s": rm.natural_frequency_rad_s,
                   "contact_wire_displacement_m": _window_mean(t, res.dataset["x_c"].values, (rm.scenario.analysis_start, t[-1])),
                   **_indicator_values(res.indicators)}
-        if variant == "impedance":
+        if variant in ("impedance", "moving"):
             zeta_c = rm.parameters.c_c / (2.0 * math.sqrt(rm.parameters.k_c * rm.parameters.m_c))
             notes = {"natural_frequency_rad_s": f"not represented: the impedance coordinate is overdamped (zeta = "
                                                 f"{zeta_c:.1f}) and carries no catenary mode; sqrt(k_c/m_c) is shown"}
@@ -579,7 +591,8 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
 
     study = ReductionStudy(preset=preset, speed=speed, fe=fe, reference=reference, reduced_models=reduced,
                            rom_results=rom_results, rom_errors=rom_errors, primary=primary, thresholds=thresholds,
-                           modal_analysis_time=t_modal, static_test_time=t_static, n_basis_modes=basis.n_modes,
+                           modal_analysis_time=t_modal, static_test_time=t_static, moving_load_test_time=t_moving,
+                           n_basis_modes=basis.n_modes,
                            settings={"normalisation": normalisation, "pantograph_reduction": pantograph_reduction,
                                      "droppers": droppers, "static_correction": static_correction,
                                      "element_length_m": settings.element_length, "time_step_s": settings.time_step,

@@ -420,6 +420,84 @@ def static_stiffness_profile(model, positions=None, force: float = DEFAULT_TEST_
     )
 
 
+#: Mass of the probe that carries the constant force of :func:`moving_load_stiffness_profile`
+#: [kg]: on the 50 kN/m penalty contact its own resonance lies at 160 Hz, far above the 20 Hz
+#: band, and the force it transmits in that band stays within 1 % of F (tested).
+MOVING_LOAD_PROBE_MASS = 0.05
+
+
+def moving_load_stiffness_profile(model, speed: float, force: float, *, contact=None, settings=None,
+                                  span: int | None = None) -> StiffnessProfile:
+    """The Eq. (10) load test repeated with the force moving at the train speed [N/m].
+
+    A constant upward force F crosses the FE line at ``speed`` (carried by a massless-like
+    probe, :data:`MOVING_LOAD_PROBE_MASS`, on the FE penalty contact, no suspension), and
+    k_v(x) = F / w(x) is read from the uplift w under the load (relative to the static state,
+    :func:`pantodyn.reduction.fe_contact_point_uplift`) at every output instant while the
+    load is in ``span``. At v -> 0 this is the static k_eq profile; at v = 0.5-0.7 c (c the
+    contact wire's wave speed) the moving load meets a softer line (moving-load amplification;
+    Fryba, *Vibration of Solids and Structures under Moving Loads*, 1999, Ch. 13: 1 / (1 - v^2/c^2)
+    for a taut string without supports): on EN 50318 at 250 km/h the span average falls from
+    2926 to 2305 N/m.
+
+    Parameters
+    ----------
+    model : pantodyn.catenary.CatenaryModel
+        The line.
+    speed : float
+        Load speed [m/s], below the contact wire's wave speed.
+    force : float
+        Upward force F [N], > 0 (the pantograph's uplift force F_up).
+    contact : ContactParameters, optional
+        Penalty contact (the FE default).
+    settings : FESettings, optional
+        Time step and analysis spans (the FE defaults).
+    span : int, optional
+        1-based span (default: the first analysis span of ``settings``).
+
+    Returns
+    -------
+    StiffnessProfile
+        ``method`` "moving_load"; ``metadata``: speed, probe mass, mean and SD of the probe's
+        contact force over the span (20 Hz low-pass: the probe's own 160 Hz ringing is outside
+        the band).
+    """
+    from pantodyn.catenary import FESettings, simulate
+    from pantodyn.catenary.parameters import ContactParameters
+    from pantodyn.pantograph import LumpedMassPantograph
+    from pantodyn.reduction.study import fe_contact_point_uplift
+
+    if not (isinstance(force, (int, float)) and math.isfinite(force) and force > 0):
+        raise ParameterError(f"force = {force!r}: out of range; allowed range (0, 1000] [N]")
+    settings = settings or FESettings()
+    contact = contact or ContactParameters()
+    span = _check_span(model, span if span is not None else settings.analysis_spans(model.layout.n_spans)[0])
+    probe = LumpedMassPantograph(masses=(MOVING_LOAD_PROBE_MASS,), stiffnesses=(0.0,), dampings=(0.0,),
+                                 static_uplift_force=float(force))
+    xs = model.layout.support_x
+    x0, x1 = float(xs[span - 1]), float(xs[span])
+    in_span = FESettings(**{**settings.model_dump(), "analysis_first_span": span, "analysis_last_span": span})
+    fe = simulate(model, probe, speed, contact=contact, settings=in_span, duration=x1 / speed + settings.time_step)
+    x = fe.dataset["position"].values[:, 0]
+    inside = (x >= x0) & (x <= x1)
+    # every output instant in the span, with the two supports themselves (linear interpolation
+    # between the instants around them) so that the profile covers the whole span
+    positions = np.unique(np.concatenate([[x0], x[inside], [x1]]))
+    uplift = np.interp(positions, x, fe_contact_point_uplift(fe, model, probe, contact, speed))
+    if np.any(uplift <= 0):
+        raise ParameterError(f"speed = {speed!r}: the moving load does not lift the wire everywhere in span {span} [m/s]")
+    from pantodyn.indicators import STANDARD_LOWPASS_HZ, lowpass
+
+    t = fe.dataset["time"].values
+    lam = lowpass(fe.dataset["contact_force"].values[:, 0], 1.0 / (t[1] - t[0]), STANDARD_LOWPASS_HZ)[inside]
+    n = positions.size
+    return StiffnessProfile(positions=positions, stiffness=force / uplift, deflection=uplift, force=float(force),
+                            labels=[""] * n, slack_droppers=np.zeros(n, dtype=int), method=["moving_load"] * n,
+                            span=span, metadata={"speed_m_s": float(speed), "probe_mass_kg": MOVING_LOAD_PROBE_MASS,
+                                                 "probe_force_mean_N": float(lam.mean()),
+                                                 "probe_force_sd_N": float(lam.std())})
+
+
 # --------------------------------------------------------------------------------------------
 # uniform degradation
 # --------------------------------------------------------------------------------------------
