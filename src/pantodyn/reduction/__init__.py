@@ -11,8 +11,9 @@ Modules by concern:
   shapes along the contact wire, the modes a passing pantograph excites
   (:func:`modal_participation`);
 - :mod:`.extraction` - m_c, k_c, c_c from the dominant mode, or k_c from the static point
-  stiffness (Eq. 10) with the dominant mode's frequency, or k_c from Eq. 10 with the contact
-  wire's wave impedance as c_c; the pantograph chain reduced to the head, the FE scenario
+  stiffness (Eq. 10) with the dominant mode's frequency, or k_c from Eq. 10 (static, or at
+  the train speed) with the contact wire's wave impedance as c_c; the pantograph chain
+  reduced to the head, the FE scenario
   mapped onto :class:`~pantodyn.rom.ROMParameters` / :class:`~pantodyn.rom.Scenario`
   (:func:`extract_reduced_model`);
 - :mod:`.impedance` - equivalent viscous damping of the FE contact wire by mean-value theory
@@ -27,7 +28,7 @@ Quick start::
     from pantodyn.reduction import run_reduction
     study = run_reduction("en50318-2002", 250.0, modes=320)
     print(study.summary())
-    study.reduced_models["impedance"].write_config("rom_en50318.toml")   # pantodyn rom --config ...
+    study.reduced_models["moving"].write_config("rom_en50318.toml")   # pantodyn rom --config ...
 """
 
 from pantodyn.reduction.error import ApplicabilityThresholds, ErrorRow, ReductionError, reduction_error, relative_error_percent
