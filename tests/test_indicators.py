@@ -68,3 +68,23 @@ def test_non_finite_force_rejected():
     f[10] = np.nan
     with pytest.raises(ParameterError, match="finite"):
         contact_force_indicators(T, f)
+
+
+def test_band_standard_deviations_partition_the_variance():
+    """Parseval: bands tiling [0, Nyquist] add up to the total variance (to rounding), and a
+    tone with a whole number of cycles in the record sits in its own band alone."""
+    from pantodyn.indicators import band_standard_deviations
+
+    t = np.arange(5000) * 1e-3                      # 5 s: 1.2 Hz and 12 Hz make whole cycles
+    tone_low, tone_high = 3.0 * np.sin(2 * np.pi * 1.2 * t), 2.0 * np.sin(2 * np.pi * 12.0 * t)
+    noise = np.random.default_rng(0).normal(size=t.size)
+    x = tone_low + tone_high + noise
+    bands = ((0.0, 2.0), (2.0, 8.0), (8.0, 20.0), (20.0, 501.0))
+    sd = band_standard_deviations(t, x, bands)
+    assert sum(s * s for s in sd) == pytest.approx(x.var(), rel=1e-12)
+    low, mid, high, rest = band_standard_deviations(t, tone_low + tone_high, bands)
+    assert low == pytest.approx(3.0 / np.sqrt(2.0), rel=1e-12)
+    assert high == pytest.approx(2.0 / np.sqrt(2.0), rel=1e-12)
+    assert mid < 1e-12 and rest < 1e-12
+    with pytest.raises(ParameterError, match="bands_hz"):
+        band_standard_deviations(t, x, ((2.0, 1.0),))

@@ -46,6 +46,10 @@ def test_reduce_json_contract(json_run):
     assert set(data["two_coordinate"]) == {"modal", "static", "impedance", "moving"}
     assert "NOT APPLICABLE" in data["two_coordinate"]["modal"]["verdict"]
     assert data["rom_parameters"] == data["two_coordinate"]["moving"]["extraction"]["rom_parameters"]
+    # where each model's SD comes from: one value per band, for the FE and every model
+    bands = data["band_sd_N"]
+    assert len(bands["fe"]) == len(bands["bands_hz"]) == len(bands["n_mode"])
+    assert set(bands["two_coordinate"]) == set(data["two_coordinate"])
 
 
 def test_reduce_table_says_so_in_plain_words(capsys, tmp_path):

@@ -185,3 +185,49 @@ def contact_force_indicators(
         duration_s=float(time[mask][-1] - time[mask][0]),
         lowpass_hz=lowpass_hz,
     )
+
+
+#: Frequency bands of :func:`band_standard_deviations` used by the reduction reports [Hz]:
+#: span passing and its first harmonic, the rest of the pantograph band, dropper passing.
+REPORT_BANDS_HZ = ((0.0, 2.0), (2.0, 8.0), (8.0, 20.0))
+
+
+def band_standard_deviations(time: np.ndarray, force: np.ndarray, bands_hz=REPORT_BANDS_HZ, *,
+                             window: tuple[float, float] | None = None) -> list[float]:
+    """Standard deviation of a record carried by each frequency band [N] (units of ``force``).
+
+    The windowed record minus its mean is split by its discrete Fourier transform (no taper):
+    by Parseval the variance is exactly the sum over frequency bins, so bands that tile
+    [0, Nyquist] add up to the total variance; a bin at frequency f belongs to the band with
+    f_a <= f < f_b. Use it to see *where* two records' SDs differ (two models can match the
+    total SD while their spectra do not).
+
+    Parameters
+    ----------
+    time : array, shape (n,)
+        Uniformly spaced sample times [s].
+    force : array, shape (n,)
+        The record (any unit).
+    bands_hz : sequence of (f_a, f_b)
+        Frequency bands [Hz], 0 <= f_a < f_b.
+    window : (start, end), optional
+        Analysis window in time [s].
+    """
+    time = np.asarray(time, dtype=float)
+    x = np.asarray(force, dtype=float)
+    if time.ndim != 1 or x.shape != time.shape or time.size < 2:
+        raise ParameterError("force: must be a 1-D record of the same length as time (at least 2 samples)")
+    for a, b in bands_hz:
+        if not (0.0 <= a < b):
+            raise ParameterError(f"bands_hz: band ({a!r}, {b!r}) must satisfy 0 <= f_a < f_b [Hz]")
+    if window is not None:
+        sel = (time >= window[0]) & (time <= window[1])
+        time, x = time[sel], x[sel]
+        if x.size < 2:
+            raise ParameterError(f"window = {window!r}: holds fewer than 2 samples of the record")
+    n = x.size
+    spectrum = np.fft.rfft(x - x.mean())
+    power = np.abs(spectrum) ** 2 / n**2
+    power[1 : (n + 1) // 2] *= 2.0                  # one-sided: every bin but DC and Nyquist twice
+    freqs = np.fft.rfftfreq(n, d=(time[-1] - time[0]) / (n - 1))
+    return [float(np.sqrt(power[(freqs >= a) & (freqs < b)].sum())) for a, b in bands_hz]

@@ -83,12 +83,14 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
                     columns, _rows(err))
         for note in err.notes.values():
             click.echo(f"note: natural frequency {note}")
+        click.echo(study.band_sd_line(v))
         click.echo(err.verdict())
     if study.nmode is not None:
         click.echo("")
         print_table(f"N-mode model, N = {study.nmode.n_modes} (up to {study.nmode.highest_frequency_hz:.2f} Hz, "
                     f"droppers {droppers}); speed-up over FE {study.nmode_speedup:.2f}x (modal analysis excluded)",
                     columns, _rows(study.nmode_error))
+        click.echo(study.band_sd_line("n_mode"))
         click.echo(study.nmode_error.verdict())
     if study.convergence is not None:
         click.echo("")

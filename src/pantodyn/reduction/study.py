@@ -215,6 +215,36 @@ class ReductionStudy:
         """FE wall time / N-mode wall time [-] (None without an N-mode run)."""
         return None if self.nmode is None else self.fe_wall_time / self.nmode.wall_time
 
+    def band_sd(self) -> dict:
+        """Contact-force SD carried by each band of :data:`pantodyn.indicators.REPORT_BANDS_HZ` [N].
+
+        ``{"bands_hz", "fe", "two_coordinate": {variant: [...]}, "n_mode"}``, raw (unfiltered)
+        forces over each model's analysis window: where a reduced model's SD comes from, not
+        only how large it is (docs/validation.md: the two-coordinate models' total SD agrees
+        partly by compensation between bands).
+        """
+        from pantodyn.indicators import REPORT_BANDS_HZ, band_standard_deviations
+
+        ds = self.fe.dataset
+        t_fe, window = ds["time"].values, self.fe.analysis_windows[0]
+        out = {"bands_hz": [list(b) for b in REPORT_BANDS_HZ],
+               "fe": band_standard_deviations(t_fe, ds["contact_force"].values[:, 0], window=window),
+               "two_coordinate": {v: band_standard_deviations(r.time, r.contact_force,
+                                                              window=(r.scenario.analysis_start, r.time[-1]))
+                                  for v, r in self.rom_results.items()},
+               "n_mode": None}
+        if self.nmode is not None:
+            out["n_mode"] = band_standard_deviations(self.nmode.time, self.nmode.contact_force, window=self.nmode.window)
+        return out
+
+    def band_sd_line(self, variant: str | None = None) -> str:
+        """One line: the SD by band of the FE and of a model (``variant``, or the N-mode model for "n_mode")."""
+        b = self.band_sd()
+        values = b["n_mode"] if variant == "n_mode" else b["two_coordinate"][variant or self.primary]
+        bands = " / ".join(f"{lo:g}-{hi:g}" for lo, hi in b["bands_hz"])
+        return (f"SD by band {bands} Hz (raw force): FE " + " / ".join(f"{x:.1f}" for x in b["fe"])
+                + " N, reduced " + " / ".join(f"{x:.1f}" for x in values) + " N")
+
     def primary_error(self) -> ReductionError:
         """The table the JSON ``rows`` carry: the N-mode model if run, else the primary two-coordinate variant."""
         return self.nmode_error if self.nmode_error is not None else self.rom_errors[self.primary]
@@ -227,8 +257,8 @@ class ReductionStudy:
         of the primary variant), ``speedup`` (FE wall time over that model's run; the one-off modal
         analysis and static load tests are under ``timing``), ``modes``
         (catenary modes of that model: N, or 1 for the two-coordinate model); then details:
-        ``model``, ``applicable``, ``verdict``, ``two_coordinate`` (both variants), ``n_mode``,
-        ``convergence``, ``fe``, ``timing``.
+        ``model``, ``applicable``, ``verdict``, ``two_coordinate`` (every variant), ``n_mode``,
+        ``convergence``, ``fe``, ``timing``, ``settings``, ``band_sd_N`` (:meth:`band_sd`).
         """
         err = self.primary_error()
         two = {}
@@ -257,6 +287,7 @@ class ReductionStudy:
                        "static_load_tests_s": self.static_test_time, "moving_load_test_s": self.moving_load_test_time,
                        "modes_computed": self.n_basis_modes},
             "settings": dict(self.settings),
+            "band_sd_N": self.band_sd(),
         }
         return out
 
@@ -278,12 +309,14 @@ class ReductionStudy:
                          f"alpha {self.reduced_models[v].scenario.stiffness_variation:.3f}; "
                          f"speed-up {self.rom_speedup(v):.1f}x")
             lines.append(e.summary())
+            lines.append(self.band_sd_line(v))
         if self.nmode is not None:
             lines.append("")
             lines.append(f"N-mode model, N = {self.nmode.n_modes} (modes up to {self.nmode.highest_frequency_hz:.2f} Hz, "
                          f"droppers {self.nmode.parameters['droppers']}): speed-up {self.nmode_speedup:.2f}x "
                          "(modal analysis excluded)")
             lines.append(self.nmode_error.summary())
+            lines.append(self.band_sd_line("n_mode"))
         if self.convergence is not None:
             lines.append("")
             lines.append(self.convergence.summary())
