@@ -161,7 +161,7 @@ def test_impedance_variant_does_not_depend_on_its_regularising_mass(reference):
 
     Halving or doubling m_c moves the coordinate's own overdamped pole (sqrt(k_int / m_c) =
     100 Hz) further from or closer to the 20 Hz band; the SD must not follow (observed changes
-    0.1-0.4 %, bound 1 %).
+    0.02-0.05 %, bound 1 %).
     """
     rm = _extract(reference, "impedance")
     sd = {}
@@ -175,8 +175,8 @@ def test_impedance_variant_does_not_depend_on_its_regularising_mass(reference):
 def test_impedance_variant_sd_error_on_the_reference_case(reference):
     """Eq. (9) on EN 50318 at 250 km/h: the wave-impedance ROM's force indicators pass.
 
-    Observed (docs/validation.md): SD 35.70 vs 32.16 N (11.0 %), mean 119.49 vs 119.52 N
-    (0.03 %); the thresholds are the paper's Table 1 upper bands (SD 25 %, mean 8 %). The
+    Observed (docs/validation.md): SD 37.17 vs 32.16 N (15.6 %), mean 119.38 vs 119.52 N
+    (0.1 %); the thresholds are the paper's Table 1 upper bands (SD 25 %, mean 8 %). The
     undamped single-mode variants miss the SD by 300-450 % on the same case (test below).
     """
     from pantodyn.reduction.study import _indicator_values
@@ -223,8 +223,8 @@ def test_moving_load_softening_is_bracketed_by_the_taut_wire(reference):
 def test_moving_variant_error_on_the_reference_case(reference):
     """Eq. (9) on EN 50318 at 250 km/h for the default (``moving``) variant.
 
-    Observed (docs/validation.md): mean uplift 52.10 vs 53.94 mm (3.4 %), SD 34.63 vs 32.16 N
-    (7.7 %), mean 119.03 vs 119.52 N (0.4 %), no contact loss; thresholds: uplift 20 %, SD
+    Observed (docs/validation.md): mean uplift 52.06 vs 53.94 mm (3.5 %), SD 38.04 vs 32.16 N
+    (18.3 %), mean 118.88 vs 119.52 N (0.5 %), no contact loss; thresholds: uplift 20 %, SD
     25 %, F_m 8 % (the paper's Table 1 upper bands).
     """
     from pantodyn.reduction.study import _window_mean
@@ -244,6 +244,29 @@ def test_moving_variant_error_on_the_reference_case(reference):
     assert res.indicators.p_contact_loss == 0.0
     with pytest.raises(ParameterError, match="moving_profile"):
         _extract(ref, "moving", moving_profile=None)
+
+
+def test_height_input_is_the_fe_static_contact_wire_height(reference):
+    """The extracted scenario carries the FE line's static contact-wire height, not the design parabola.
+
+    EN 50318 solves the dropper lengths for the design pre-sag, so at the droppers of span 5
+    the FE's static height is the design height (to the dropper-length solve, 1e-6 m here);
+    between droppers the wire sags under its weight (mid-span bay 1.7 mm below the design).
+    """
+    from pantodyn.reduction.modal import interpolate_contact_wire
+
+    rm = _extract(reference, "moving")
+    model = reference["model"]
+    h = np.array(rm.scenario.height_profile_span)
+    assert rm.scenario.presag == 0.0 and h[0] == h[-1]
+    xs = model.layout.support_x
+    x = np.linspace(xs[4], xs[5], h.size)
+    fe = interpolate_contact_wire(model.mesh.x, model.mesh.element_length, model.static.displacement, x)
+    assert np.max(np.abs(h[1:-1] - fe[1:-1])) < 1e-12
+    droppers = (model.layout.dropper_x > xs[4]) & (model.layout.dropper_x < xs[5])
+    at_droppers = np.interp(model.layout.dropper_x[droppers] - xs[4], x - xs[4], h)
+    assert np.max(np.abs(at_droppers - model.layout.design_height[droppers])) < 1e-6
+    assert h.min() < model.layout.design_height[droppers].min()      # sag between the droppers
 
 
 def test_stiffness_variation_recovers_a_cosine_profile():

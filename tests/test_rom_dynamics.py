@@ -13,6 +13,7 @@ from pantodyn.rom import (
     simulate,
     stationary_response_white_noise,
 )
+from pantodyn.errors import ParameterError
 from pantodyn.rom.model import contact_force_map, state_matrices
 from pantodyn.rom.time_domain import magnus_transition
 
@@ -309,3 +310,30 @@ def test_held_input_exponential_matches_scipy(scale):
     E = linalg.expm(X)
     assert np.abs(Phi - E[:, :4, :4]).max() <= 1e-12 * np.abs(E).max()
     assert np.abs(Gamma - E[:, :4, 4:]).max() <= 1e-12 * np.abs(E).max()
+
+
+def test_tabulated_span_profile_reproduces_the_presag_parabola(baseline):
+    """height_profile_span sampled from the pre-sag parabola gives the pre-sag run.
+
+    1201 points per 60 m span (5 cm): the linear interpolation of a parabola of 55 mm sag
+    differs from it by at most s (dx / L)^2 = 3.8e-8 m, and its slope by 4 s dx / L^2 = 3e-6;
+    the SD then agrees to about 1e-6 relative (observed 5e-8; bound 1e-5).
+    """
+    from pantodyn.rom.excitation import presag_profile
+
+    params, scenario = baseline
+    # bilateral: the linear response follows the input difference (a bouncing unilateral run
+    # at this pre-sag would amplify round-off, see the chaotic-sequence note in validation.md)
+    sc = scenario.replace(presag=0.055, duration=20.0, analysis_start=5.0, contact_law="bilateral")
+    heights, _ = presag_profile(np.linspace(0.0, sc.span_length, 1201), sc.span_length, 0.055)
+    tab = sc.replace(presag=0.0, height_profile_span=tuple(heights))
+    a, b = simulate(params, sc).indicators, simulate(params, tab).indicators
+    assert b.contact_force_sd_N == pytest.approx(a.contact_force_sd_N, rel=1e-5)
+    assert b.mean_contact_force_N == pytest.approx(a.mean_contact_force_N, rel=1e-6)
+
+
+@pytest.mark.parametrize("heights, message", [((0.0, -0.01), "at least 3"), ((0.0, -0.02, 0.01), "repeat every span"),
+                                              ((0.0, 2.0, 0.0), r"\[-1, 1\]")])
+def test_tabulated_span_profile_rejects_bad_input(heights, message):
+    with pytest.raises(ParameterError, match=message):
+        Scenario(height_profile_span=heights)

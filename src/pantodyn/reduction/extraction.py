@@ -175,6 +175,34 @@ def contact_wire_wave_impedance(tension: float, mass_per_length: float) -> float
     return 2.0 * math.sqrt(tension * mass_per_length)
 
 
+def span_static_height(model, span: int) -> tuple[float, ...]:
+    """Static contact-wire height of the FE line along one span, support to support [m].
+
+    The FE's static equilibrium (gravity, dropper lengths solved for the design pre-sag,
+    tension-only droppers): the height the pantograph meets before it lifts the wire, at
+    the design pre-sag at the droppers, with the wire's own sag between them and no slope
+    jump at the steady arms (where the design parabola has one). Sampled at the FE's element
+    length (Hermite interpolation of the FE solution), the two ends made equal (their mean)
+    so that the profile repeats every span; the ROM joins the points by straight lines.
+
+    Parameters
+    ----------
+    model : CatenaryModel
+        The line.
+    span : int
+        1-based span.
+    """
+    from pantodyn.reduction.modal import interpolate_contact_wire
+
+    xs = model.layout.support_x
+    x0, x1 = float(xs[span - 1]), float(xs[span])
+    n = max(2, int(round((x1 - x0) / float(np.min(model.mesh.element_length)))))
+    h = interpolate_contact_wire(model.mesh.x, model.mesh.element_length, model.static.displacement,
+                                 np.linspace(x0, x1, n + 1))
+    h[0] = h[-1] = 0.5 * (h[0] + h[-1])
+    return tuple(float(v) for v in h)
+
+
 def stiffness_variation(profile, span_start: float, span_length: float) -> float:
     """The ROM's alpha: first cosine Fourier coefficient of k_eq(x) / <k_eq> along one span [-].
 
@@ -321,6 +349,10 @@ def _toml_value(value) -> str:
         return repr(float(value))
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (tuple, list)):
+        items = [_toml_value(v) for v in value]
+        rows = [", ".join(items[i : i + 6]) for i in range(0, len(items), 6)]
+        return "[\n    " + ",\n    ".join(rows) + ",\n]" if len(rows) > 1 else "[" + ", ".join(items) + "]"
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
@@ -351,7 +383,8 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     window : (float, float)
         The FE analysis window [s]; the ROM runs until its end and analyses the same window.
     presag : float
-        Mid-span pre-sag of the FE design [m].
+        Mid-span pre-sag of the FE design [m] (reported; the ROM's height input is the FE
+        line's static contact-wire height, :func:`span_static_height`).
     time_step : float
         ROM time step [s].
     lowpass_hz : float or None
@@ -409,7 +442,8 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
     alpha = min(max(alpha_fit, 0.0), MAX_STIFFNESS_VARIATION)
     t0, t1 = window
     scenario = Scenario(speed=speed, span_length=span_length, stiffness_variation=alpha, dropper_harmonic=0.0,
-                        presag=presag, duration=t1, time_step=time_step, contact_law="unilateral", analysis_start=t0,
+                        presag=0.0, height_profile_span=span_static_height(model, span), duration=t1,
+                        time_step=time_step, contact_law="unilateral", analysis_start=t0,
                         lowpass_hz=lowpass_hz, seed=0)
     f_i = float(basis.frequencies_hz[i])
     ref = "RMS along the analysis section" if normalisation == "path_rms" else "antinode (largest amplitude)"
@@ -436,7 +470,9 @@ def extract_reduced_model(model, basis: ModalBasis, participation: ModalParticip
         "stiffness_variation": (f"cos fit of {'k_v' if variant == 'moving' else 'k_eq'}(x) along span {span}" +
                                 (f" (fitted {alpha_fit:.3f}, clipped)" if alpha != alpha_fit else "")),
         "dropper_harmonic": "not fitted (non-uniform dropper spacing)",
-        "presag": "FE design mid-span pre-sag",
+        "presag": f"0: the height input is the FE line's static contact-wire height (design pre-sag {1e3 * presag:g} mm)",
+        "height_profile_span": (f"static contact-wire height of the FE line along span {span}, every "
+                                f"{span_length / (len(scenario.height_profile_span) - 1):g} m"),
         "duration": "end of the FE analysis window",
         "analysis_start": "start of the FE analysis window",
         "contact_law": "FE penalty contact is unilateral",

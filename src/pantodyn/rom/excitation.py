@@ -2,8 +2,8 @@
 
 - periodic contact-wire stiffness along each span, k_c(x) = k_c (1 + alpha cos(2 pi x/L)
   + alpha_d cos(2 pi n_d x/L)) — stiffest at the supports (x = 0, L, 2L, ...);
-- contact-wire height profiles: the parabolic pre-sag of each span and a random
-  band-limited irregularity;
+- contact-wire height profiles: the parabolic pre-sag of each span, a tabulated span profile
+  (e.g. the FE line's static contact-wire height) and a random band-limited irregularity;
 - a generalised wind force Q_w(t) given as a sampled series or a callable (the hook the wind
   models of :mod:`pantodyn.wind` plug into).
 """
@@ -55,6 +55,30 @@ def presag_profile(x, span_length, presag):
     height = -4.0 * presag * xi * (1.0 - xi)
     slope = -4.0 * presag * (1.0 - 2.0 * xi) / span_length
     return height, slope
+
+
+def span_height_profile(x, span_length, heights):
+    """Height y0(x) and slope dy0/dx of a tabulated span profile repeated every span [m, -].
+
+    ``heights`` are n + 1 values at x = 0, L/n, ..., L within each span (first = last),
+    joined by straight lines.
+
+    Parameters
+    ----------
+    x : array
+        Position along the line [m].
+    span_length : float
+        Span length L [m].
+    heights : sequence of float
+        Contact-wire height at the n + 1 equally spaced points of one span [m].
+    """
+    h = np.asarray(heights, dtype=float)
+    n = h.size - 1
+    dx = span_length / n
+    u = np.mod(np.asarray(x, dtype=float), span_length) / dx
+    i = np.minimum(u.astype(int), n - 1)
+    step = h[i + 1] - h[i]
+    return h[i] + (u - i) * step, step / dx
 
 
 def random_irregularity(x, rms, wavelength_min, wavelength_max, seed):

@@ -89,6 +89,10 @@ class Scenario(ParameterSet):
     presag : float
         Mid-span pre-sag of the contact wire; the height profile seen by the pantograph is
         y0(x) = -4 s xi (1 - xi), xi = (x mod L_span) / L_span [m].
+    height_profile_span : tuple of float or None
+        Contact-wire height at n + 1 equally spaced points over one span, support to support
+        (first = last), repeated every span and linearly interpolated; added to the pre-sag
+        profile [m]. ``pantodyn reduce`` puts the FE line's static contact-wire height here.
     irregularity_rms : float
         RMS of a random contact-wire height irregularity (band-limited, flat in wavenumber
         between the two wavelengths below, generated from ``seed``) [m].
@@ -116,6 +120,8 @@ class Scenario(ParameterSet):
     dropper_harmonic: float = quantity(0.0, unit="-", ge=0, lt=1, description="dropper-pitch harmonic amplitude")
     dropper_bays: int = quantity(8, unit="-", ge=1, le=100, description="dropper bays per span")
     presag: float = quantity(0.0, unit="m", ge=0, le=1, description="mid-span pre-sag")
+    height_profile_span: tuple[float, ...] | None = quantity(None, unit="m",
+                                                            description="contact-wire height over one span")
     irregularity_rms: float = quantity(0.0, unit="m", ge=0, le=0.5, description="random height irregularity RMS")
     irregularity_wavelength_min: float = quantity(1.0, unit="m", gt=0, description="shortest irregularity wavelength")
     irregularity_wavelength_max: float = quantity(60.0, unit="m", gt=0, description="longest irregularity wavelength")
@@ -134,6 +140,15 @@ class Scenario(ParameterSet):
             raise ValueError("irregularity_wavelength_min must be < irregularity_wavelength_max")
         if self.analysis_start >= self.duration:
             raise ValueError("analysis_start must be < duration")
+        h = self.height_profile_span
+        if h is not None:
+            if len(h) < 3:
+                raise ValueError(f"height_profile_span must hold at least 3 values (got {len(h)}) [m]")
+            if max(abs(v) for v in h) > 1.0:
+                raise ValueError("height_profile_span values must lie in [-1, 1] [m]")
+            if abs(h[0] - h[-1]) > 1e-6:
+                raise ValueError(f"height_profile_span must repeat every span: first {h[0]!r} and last {h[-1]!r} "
+                                 "differ by more than 1e-6 m")
         return self
 
     @property

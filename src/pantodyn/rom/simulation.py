@@ -20,6 +20,7 @@ from pantodyn.rom.excitation import (
     presag_profile,
     random_irregularity,
     sample_wind_force,
+    span_height_profile,
     stiffness_factor,
 )
 from pantodyn.rom.modal import CoupledModes, coupled_modes, uncoupled_natural_frequency
@@ -219,6 +220,9 @@ def _height_input(scenario: Scenario, position: np.ndarray, height_profile) -> t
     slope = np.zeros_like(position)
     if scenario.presag > 0:
         h, s = presag_profile(position, scenario.span_length, scenario.presag)
+        y0, slope = y0 + h, slope + s
+    if scenario.height_profile_span is not None:
+        h, s = span_height_profile(position, scenario.span_length, scenario.height_profile_span)
         y0, slope = y0 + h, slope + s
     if scenario.irregularity_rms > 0:
         h, s = random_irregularity(
