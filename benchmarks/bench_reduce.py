@@ -76,8 +76,10 @@ def case(name: str, kmh: float, repeat: int, convergence: bool) -> None:
         res, wall = best_of(lambda: rom_simulate(r.parameters, r.scenario), repeat)
         print(f"two-coordinate ({var}): {1e3 * wall:.1f} ms, {len(res.separation_times)} contact losses located; "
               f"speed-up {fe_wall / wall:.1f}x")
-        for label, sc in (("pre-sag 0", r.scenario.replace(presag=0.0)),
-                          ("pre-sag 0, alpha 0", r.scenario.replace(presag=0.0, stiffness_variation=0.0))):
+        flat = r.scenario.replace(presag=0.0, height_profile_span=None)
+        for label, sc in (("no height input (flat wire)", flat),
+                          ("alpha 0 (time-invariant)", r.scenario.replace(stiffness_variation=0.0)),
+                          ("flat wire, alpha 0", flat.replace(stiffness_variation=0.0))):
             res2, wall2 = best_of(lambda: rom_simulate(r.parameters, sc), repeat)
             print(f"    same run with {label}: {1e3 * wall2:.1f} ms (speed-up {fe_wall / wall2:.0f}x), "
                   f"SD {res2.indicators.contact_force_sd_N:.2f} N")
