@@ -489,8 +489,8 @@ def test_two_coordinate_model_is_flagged_on_the_reference_case(reference):
               **_indicator_values(res.indicators)}
     err = reduction_error("two-coordinate", reference_values, values)
     assert err.row("natural_frequency_rad_s").error_percent < 1e-6
-    # the contact-force SD of the single-mode model is several times the FE's (pre-sag kinks
-    # hit the pantograph through the contact spring alone): far beyond the 25 % threshold
+    # the contact-force SD of the single-mode model is several times the FE's (the height input
+    # drives an undamped coordinate: no wave radiation, see docs/validation.md): far beyond the 25 % threshold
     assert err.row("contact_force_sd_N").error_percent > 100.0
     assert not err.applicable
 
