@@ -237,7 +237,7 @@ class ReducedModel:
     scenario : Scenario
         The FE scenario mapped onto the ROM (speed, span, alpha, pre-sag, window, contact law).
     variant : str
-        ``modal`` or ``static`` (module docstring).
+        ``modal``, ``static``, ``impedance`` or ``moving`` (module docstring).
     mode : int
         0-based index of the dominant FE mode used.
     mode_frequency_hz : float

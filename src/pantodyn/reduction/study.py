@@ -597,7 +597,7 @@ def run_reduction(preset: str = "en50318-2002", speed_kmh: float = 250.0, *, mod
                  "contact_wire_displacement_m": _window_mean(fe.dataset["time"].values, uplift, window),
                  **_indicator_values(fe.indicators)}
 
-    # ---- two-coordinate model, both variants
+    # ---- two-coordinate model, every variant
     presag = float(max([fe_preset.catenary.max_presag] if fe_preset.catenary.presag_at_droppers is None
                        else [-h for h in fe_preset.catenary.presag_at_droppers]))
     reduced, rom_results, rom_errors = {}, {}, {}
