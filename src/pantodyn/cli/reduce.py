@@ -75,6 +75,7 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
                         for r in rm.participation.ranking(4))
     click.echo(f"Modes the pantograph excites most (share of the contact-wire motion): {ranking}")
     columns = ["indicator", "FE", "reduced", "error %", "threshold %", "ok"]
+    bands = data["band_sd_N"]
     for v in study.variants_primary_first():
         err, p = study.rom_errors[v], study.reduced_models[v].parameters
         click.echo("")
@@ -83,14 +84,14 @@ def reduce(preset, speed, modes, variant, thresholds, droppers, static_correctio
                     columns, _rows(err))
         for note in err.notes.values():
             click.echo(f"note: natural frequency {note}")
-        click.echo(study.band_sd_line(v))
+        click.echo(study.band_sd_line(v, bands))
         click.echo(err.verdict())
     if study.nmode is not None:
         click.echo("")
         print_table(f"N-mode model, N = {study.nmode.n_modes} (up to {study.nmode.highest_frequency_hz:.2f} Hz, "
                     f"droppers {droppers}); speed-up over FE {study.nmode_speedup:.2f}x (modal analysis excluded)",
                     columns, _rows(study.nmode_error))
-        click.echo(study.band_sd_line("n_mode"))
+        click.echo(study.band_sd_line("n_mode", bands))
         click.echo(study.nmode_error.verdict())
     if study.convergence is not None:
         click.echo("")

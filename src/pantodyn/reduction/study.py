@@ -237,9 +237,12 @@ class ReductionStudy:
             out["n_mode"] = band_standard_deviations(self.nmode.time, self.nmode.contact_force, window=self.nmode.window)
         return out
 
-    def band_sd_line(self, variant: str | None = None) -> str:
-        """One line: the SD by band of the FE and of a model (``variant``, or the N-mode model for "n_mode")."""
-        b = self.band_sd()
+    def band_sd_line(self, variant: str | None = None, bands: dict | None = None) -> str:
+        """One line: the SD by band of the FE and of a model (``variant``, or the N-mode model for "n_mode").
+
+        ``bands``: a :meth:`band_sd` result to reuse (computed when None).
+        """
+        b = bands or self.band_sd()
         values = b["n_mode"] if variant == "n_mode" else b["two_coordinate"][variant or self.primary]
         bands = " / ".join(f"{lo:g}-{hi:g}" for lo, hi in b["bands_hz"])
         return (f"SD by band {bands} Hz (raw force): FE " + " / ".join(f"{x:.1f}" for x in b["fe"])
@@ -293,6 +296,7 @@ class ReductionStudy:
 
     def summary(self) -> str:
         """Plain-text report: the tables, the verdicts, the speed-ups."""
+        bands = self.band_sd()
         lines = [f"Modal reduction of the FE model, preset {self.preset}, {self.speed * 3.6:g} km/h "
                  f"(FE: {self.fe.n_dof} DOFs, {self.fe_wall_time:.2f} s; modal analysis {self.modal_analysis_time:.2f} s, "
                  f"{self.n_basis_modes} modes; static load tests {self.static_test_time:.2f} s; moving-load test "
@@ -309,14 +313,14 @@ class ReductionStudy:
                          f"alpha {self.reduced_models[v].scenario.stiffness_variation:.3f}; "
                          f"speed-up {self.rom_speedup(v):.1f}x")
             lines.append(e.summary())
-            lines.append(self.band_sd_line(v))
+            lines.append(self.band_sd_line(v, bands))
         if self.nmode is not None:
             lines.append("")
             lines.append(f"N-mode model, N = {self.nmode.n_modes} (modes up to {self.nmode.highest_frequency_hz:.2f} Hz, "
                          f"droppers {self.nmode.parameters['droppers']}): speed-up {self.nmode_speedup:.2f}x "
                          "(modal analysis excluded)")
             lines.append(self.nmode_error.summary())
-            lines.append(self.band_sd_line("n_mode"))
+            lines.append(self.band_sd_line("n_mode", bands))
         if self.convergence is not None:
             lines.append("")
             lines.append(self.convergence.summary())

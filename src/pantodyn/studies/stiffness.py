@@ -464,6 +464,7 @@ def moving_load_stiffness_profile(model, speed: float, force: float, *, contact=
     """
     from pantodyn.catenary import FESettings, simulate
     from pantodyn.catenary.parameters import ContactParameters
+    from pantodyn.indicators import STANDARD_LOWPASS_HZ, lowpass
     from pantodyn.pantograph import LumpedMassPantograph
     from pantodyn.reduction.study import fe_contact_point_uplift
 
@@ -486,8 +487,6 @@ def moving_load_stiffness_profile(model, speed: float, force: float, *, contact=
     uplift = np.interp(positions, x, fe_contact_point_uplift(fe, model, probe, contact, speed))
     if np.any(uplift <= 0):
         raise ParameterError(f"speed = {speed!r}: the moving load does not lift the wire everywhere in span {span} [m/s]")
-    from pantodyn.indicators import STANDARD_LOWPASS_HZ, lowpass
-
     t = fe.dataset["time"].values
     lam = lowpass(fe.dataset["contact_force"].values[:, 0], 1.0 / (t[1] - t[0]), STANDARD_LOWPASS_HZ)[inside]
     n = positions.size
